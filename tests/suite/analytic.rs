@@ -1,0 +1,128 @@
+//! Finite differences of the forward kinematics on the configuration manifold.
+//!
+//! The attitude of the object is perturbed on SO(3) (`exp(e w) R`), never on angles, and the
+//! joint coordinates linearly. Central differences have an error `c h^2`: the checks assert
+//! both a bound at the step used and the h^2 slope (halving h divides the error by ~4).
+
+use crate::support::{preset, spatial, Rng};
+use freefloat::kinematics::{body_twists, point_jacobian, rotation_jacobian, Kinematics};
+use freefloat::scenario::Scenario;
+use freefloat::se3;
+use freefloat::state::{State, Twist};
+use nalgebra::{DVector, Isometry3, Matrix3xX, Point3, Translation3, Vector3};
+
+fn scenarios() -> Vec<Scenario> {
+    vec![preset("ro", &[]), preset("ror", &[]), spatial()]
+}
+
+/// The configuration reached from `state` after time `e` along the velocity
+/// (`v0` of the object's centre of mass, `w0`, `qdot`), to first order on the manifold.
+fn displaced(sc: &Scenario, state: &State, root: &Twist, qdot: &DVector<f64>, e: f64) -> State {
+    let com_local = sc.system.bodies[0].com;
+    let r0 = state.root.transform_point(&Point3::from(com_local)).coords;
+    let rot = se3::exp(&(root.angular * e)) * state.root.rotation;
+    let com_new = r0 + root.linear * e;
+    let origin = com_new - rot * com_local;
+    State::new(
+        Isometry3::from_parts(Translation3::from(origin), rot),
+        &state.q + qdot * e,
+    )
+}
+
+/// Largest error between the propagated body twists and central differences with step h.
+fn twist_fd_error(sc: &Scenario, state: &State, root: &Twist, qdot: &DVector<f64>, h: f64) -> f64 {
+    let sys = &sc.system;
+    let kin = Kinematics::of(sys, state);
+    let twists = body_twists(sys, &kin, root, qdot);
+    let kp = Kinematics::of(sys, &displaced(sc, state, root, qdot, h));
+    let km = Kinematics::of(sys, &displaced(sc, state, root, qdot, -h));
+    let mut worst: f64 = 0.0;
+    for (i, tw) in twists.iter().enumerate() {
+        let v = (kp.com[i] - km.com[i]) / (2.0 * h);
+        let w = se3::log(&(kp.pose[i].rotation * km.pose[i].rotation.inverse())) / (2.0 * h);
+        worst = worst
+            .max((v - tw.linear).norm())
+            .max((w - tw.angular).norm());
+    }
+    worst
+}
+
+#[test]
+fn body_twists_match_central_differences_on_the_manifold() {
+    let mut rng = Rng::new(11);
+    for sc in scenarios() {
+        let n = sc.system.dof();
+        let root = Twist {
+            linear: rng.vector3(0.5),
+            angular: rng.vector3(0.5),
+        };
+        let qdot = rng.dvector(n, 0.5);
+        let h = 1e-3;
+        let e1 = twist_fd_error(&sc, &sc.initial, &root, &qdot, h);
+        let e2 = twist_fd_error(&sc, &sc.initial, &root, &qdot, h / 2.0);
+        let ratio = e1 / e2;
+        println!(
+            "{}: FD error {e1:.2e} at h = {h}, {e2:.2e} at h/2, ratio {ratio:.2}",
+            sc.name
+        );
+        // The central difference errs by |x'''| h^2 / 6; with rates <= 0.5*sqrt(3) rad/s over lever
+        // arms up to ~8 m (R-O-R), |x'''| <~ |w|^3 L ~ 10, so 2e-6 at h = 1e-3 bounds it. The
+        // ratio must show the h^2 law (4 +- 0.5), which a wrong twist (O(1) error) could not.
+        assert!(e1 < 2e-6, "{}: FD error {e1:.2e} exceeds 2e-6", sc.name);
+        assert!(
+            (ratio - 4.0).abs() < 0.5,
+            "{}: error ratio {ratio:.2} is not the h^2 law's 4",
+            sc.name
+        );
+    }
+}
+
+#[test]
+fn joint_jacobians_match_central_differences() {
+    for sc in scenarios() {
+        let sys = &sc.system;
+        let n = sys.dof();
+        let kin = Kinematics::of(sys, &sc.initial);
+        let mut jt = Matrix3xX::zeros(n);
+        let mut jr = Matrix3xX::zeros(n);
+        let mut worst = [0.0f64; 2];
+        for (step, h) in [1e-3, 5e-4].into_iter().enumerate() {
+            for i in 1..sys.bodies.len() {
+                point_jacobian(sys, &kin, i, &kin.com[i], &mut jt);
+                rotation_jacobian(sys, &kin, i, &mut jr);
+                for j in 0..n {
+                    let mut sp = sc.initial.clone();
+                    let mut sm = sc.initial.clone();
+                    sp.q[j] += h;
+                    sm.q[j] -= h;
+                    let kp = Kinematics::of(sys, &sp);
+                    let km = Kinematics::of(sys, &sm);
+                    let dt = (kp.com[i] - km.com[i]) / (2.0 * h);
+                    let dr = se3::log(&(kp.pose[i].rotation * km.pose[i].rotation.inverse()))
+                        / (2.0 * h);
+                    let e = (dt - Vector3::from(jt.column(j)))
+                        .norm()
+                        .max((dr - Vector3::from(jr.column(j))).norm());
+                    worst[step] = worst[step].max(e);
+                }
+            }
+        }
+        let ratio = worst[0] / worst[1];
+        println!(
+            "{}: J_Ti/J_Ri FD error {:.2e} (h=1e-3), {:.2e} (h=5e-4), ratio {ratio:.2}",
+            sc.name, worst[0], worst[1]
+        );
+        // Same h^2 argument as above, per unit joint rate.
+        assert!(
+            worst[0] < 1e-6,
+            "{}: J_Ti/J_Ri differ from FD by {:.2e}",
+            sc.name,
+            worst[0]
+        );
+        assert!(
+            (ratio - 4.0).abs() < 0.5,
+            "{}: ratio {ratio:.2} is not 4",
+            sc.name
+        );
+    }
+}

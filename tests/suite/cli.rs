@@ -1,0 +1,82 @@
+//! The process boundary: what a user sees and the exit codes.
+
+use std::process::{Command, Output};
+
+fn freefloat(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_freefloat"))
+        .args(args)
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .expect("freefloat runs")
+}
+
+#[test]
+fn jacobian_json_is_one_object_with_the_documented_fields() {
+    let out = freefloat(&["jacobian", "validation/scenarios/ror.toml", "--json"]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = String::from_utf8(out.stdout).unwrap();
+    let v: serde_json::Value = serde_json::from_str(text.trim()).expect("one JSON object");
+    assert_eq!(v["scenario"], "ror");
+    assert_eq!(
+        v["rows"],
+        serde_json::json!(["vx", "vy", "vz", "wx", "wy", "wz"])
+    );
+    assert_eq!(v["columns"][0], "robot1/joint1");
+    assert_eq!(v["columns"][5], "robot2/joint3");
+    assert_eq!(
+        v["angles_deg"],
+        serde_json::json!([45.0, -90.0, 45.0, -30.0, 80.0, -50.0])
+    );
+    let m = v["matrix"].as_array().unwrap();
+    assert_eq!(m.len(), 6);
+    assert!(m.iter().all(|r| r.as_array().unwrap().len() == 6));
+    // Planar system: no out-of-plane rows.
+    for r in [2, 3, 4] {
+        assert!(m[r]
+            .as_array()
+            .unwrap()
+            .iter()
+            .all(|x| x.as_f64().unwrap().abs() < 1e-14));
+    }
+}
+
+#[test]
+fn jacobian_accepts_negative_angles_and_rejects_a_wrong_count() {
+    let ok = freefloat(&["jacobian", "ro", "--angles=10,-20,30", "--json"]);
+    assert!(
+        ok.status.success(),
+        "{}",
+        String::from_utf8_lossy(&ok.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&ok.stdout).unwrap();
+    assert_eq!(v["angles_deg"], serde_json::json!([10.0, -20.0, 30.0]));
+    let bad = freefloat(&["jacobian", "ro", "--angles=10,-20"]);
+    assert_eq!(bad.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&bad.stderr);
+    assert!(err.contains("3 joints, got 2 angles"), "{err}");
+}
+
+#[test]
+fn bad_scenario_exits_non_zero_naming_file_field_and_rule() {
+    let dir = std::env::temp_dir().join(format!("freefloat-cli-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("negative.toml");
+    let text = freefloat::scenario::RO_TOML.replacen("mass = 100.0", "mass = -100.0", 1);
+    std::fs::write(&path, text).unwrap();
+    let out = freefloat(&["jacobian", path.to_str().unwrap()]);
+    assert_eq!(out.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("negative.toml")
+            && err.contains("robot[0].link[0]")
+            && err.contains("mass must be"),
+        "{err}"
+    );
+    let missing = freefloat(&["jacobian", "no/such/file.toml"]);
+    assert_eq!(missing.status.code(), Some(1));
+    std::fs::remove_dir_all(&dir).ok();
+}

@@ -1,0 +1,129 @@
+//! Shared helpers of the suite.
+
+#![allow(dead_code)]
+
+use freefloat::scenario::{self, Scenario};
+use nalgebra::{DVector, Vector3};
+
+/// Loads a shipped scenario by preset name, with overrides.
+pub fn preset(name: &str, set: &[&str]) -> Scenario {
+    let set: Vec<String> = set.iter().map(|s| s.to_string()).collect();
+    scenario::load(name, &set).expect("shipped scenario loads")
+}
+
+/// A small deterministic pseudo-random generator (SplitMix64), so tests need no seed plumbing.
+pub struct Rng(u64);
+
+impl Rng {
+    /// Seeded generator.
+    pub fn new(seed: u64) -> Self {
+        Self(seed)
+    }
+    /// Uniform in [0, 1).
+    pub fn uniform(&mut self) -> f64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^= z >> 31;
+        (z >> 11) as f64 / (1u64 << 53) as f64
+    }
+    /// Uniform in [lo, hi).
+    pub fn range(&mut self, lo: f64, hi: f64) -> f64 {
+        lo + (hi - lo) * self.uniform()
+    }
+    /// A vector with entries uniform in [-a, a).
+    pub fn dvector(&mut self, n: usize, a: f64) -> DVector<f64> {
+        DVector::from_fn(n, |_, _| self.range(-a, a))
+    }
+    /// A 3-vector with entries uniform in [-a, a).
+    pub fn vector3(&mut self, a: f64) -> Vector3<f64> {
+        Vector3::new(self.range(-a, a), self.range(-a, a), self.range(-a, a))
+    }
+}
+
+/// A spatial test system: the R-O-R masses on 3-D placements with non-parallel axes, so no
+/// check can pass by planarity alone.
+pub const SPATIAL_TOML: &str = r#"
+name = "spatial"
+[object]
+mass = 800.0
+inertia = { ixx = 120.0, iyy = 200.0, izz = 250.0, ixy = 10.0, ixz = -5.0, iyz = 3.0 }
+com = [0.1, -0.05, 0.02]
+size = [2.0, 1.0, 1.0]
+position = [0.3, -0.2, 0.5]
+rpy_deg = [10.0, -20.0, 35.0]
+
+[[robot]]
+name = "a"
+  [[robot.link]]
+  name = "a1"
+  position = [-1.0, 0.2, 0.1]
+  rpy_deg = [0.0, 30.0, 170.0]
+  axis = [0.0, 0.3, 1.0]
+  angle_deg = 20.0
+  mass = 60.0
+  inertia = { ixx = 2.0, iyy = 15.0, izz = 16.0 }
+  com = [0.8, 0.05, 0.0]
+  size = [1.6, 0.2, 0.2]
+  [[robot.link]]
+  name = "a2"
+  position = [1.6, 0.0, 0.0]
+  axis = [0.0, 1.0, 0.0]
+  angle_deg = -40.0
+  mass = 50.0
+  inertia = { ixx = 1.5, iyy = 12.0, izz = 12.5, ixy = 0.3 }
+  com = [0.7, 0.0, 0.03]
+  size = [1.4, 0.2, 0.2]
+  [[robot.link]]
+  name = "a3"
+  joint = "prismatic"
+  position = [1.4, 0.0, 0.0]
+  axis = [1.0, 0.0, 0.2]
+  offset = 0.1
+  mass = 30.0
+  inertia = { ixx = 1.0, iyy = 2.0, izz = 2.5 }
+  com = [0.2, 0.0, 0.0]
+  size = [0.4, 0.2, 0.2]
+  [[robot.link]]
+  name = "a_body"
+  position = [0.4, 0.0, 0.0]
+  rpy_deg = [15.0, 0.0, 0.0]
+  axis = [1.0, 0.0, 0.0]
+  angle_deg = 25.0
+  mass = 900.0
+  inertia = { ixx = 300.0, iyy = 250.0, izz = 280.0 }
+  com = [1.0, 0.1, -0.1]
+  size = [2.0, 1.0, 1.0]
+
+[[robot]]
+name = "b"
+  [[robot.link]]
+  name = "b1"
+  position = [1.0, -0.1, 0.0]
+  rpy_deg = [0.0, 0.0, 10.0]
+  axis = [1.0, 1.0, 1.0]
+  angle_deg = -30.0
+  mass = 70.0
+  inertia = { ixx = 2.0, iyy = 20.0, izz = 21.0 }
+  com = [0.9, 0.0, 0.0]
+  size = [1.8, 0.2, 0.2]
+  [[robot.link]]
+  name = "b_body"
+  position = [1.8, 0.0, 0.0]
+  axis = [0.0, 0.0, 1.0]
+  angle_deg = 60.0
+  mass = 700.0
+  inertia = { ixx = 200.0, iyy = 220.0, izz = 240.0 }
+  com = [1.0, 0.0, 0.0]
+  size = [2.0, 1.0, 1.0]
+
+[task]
+planar = false
+"#;
+
+/// The spatial test system, parsed.
+pub fn spatial() -> Scenario {
+    Scenario::from_toml(SPATIAL_TOML, std::path::Path::new("<spatial>"), &[])
+        .expect("spatial test scenario loads")
+}

@@ -1,0 +1,22 @@
+//! The freefloat validation suite: one test binary whose modules read like a table of
+//! contents. Every assertion states its tolerance and why, and prints the measured figure
+//! beside the bound.
+
+#[path = "suite/support.rs"]
+mod support;
+
+/// Momentum identity, root invariance, reference-point invariance, covariance.
+#[path = "suite/invariants.rs"]
+mod invariants;
+
+/// Finite differences of the kinematics on the configuration manifold.
+#[path = "suite/analytic.rs"]
+mod analytic;
+
+/// Scenario validation: every rule has an error naming file, field and rule.
+#[path = "suite/scenario.rs"]
+mod scenario;
+
+/// The process boundary: exit codes, messages, output formats.
+#[path = "suite/cli.rs"]
+mod cli;
