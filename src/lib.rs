@@ -18,15 +18,15 @@
 //! * [`control`], [`plant`], [`harness`], [`report`]: the RMRC controller, the plants it drives
 //!   behind one [`plant::Plant`] trait, the loop that steps them, and what is reported.
 
-// pub mod control;
+pub mod control;
 pub mod error;
 pub mod gjm;
-// pub mod harness;
+pub mod harness;
 pub mod kinematics;
 pub mod model;
 pub mod momentum;
-// pub mod plant;
-// pub mod report;
+pub mod plant;
+pub mod report;
 pub mod scenario;
 pub mod se3;
 pub mod state;

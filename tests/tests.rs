@@ -9,9 +9,13 @@ mod support;
 #[path = "suite/invariants.rs"]
 mod invariants;
 
-/// Finite differences of the kinematics on the configuration manifold.
+/// Finite differences of the kinematics on the configuration manifold; the integrator's order.
 #[path = "suite/analytic.rs"]
 mod analytic;
+
+/// The paper's Section 5 on the analytic plant: tracking, conservation, delays, singularities.
+#[path = "suite/tracking.rs"]
+mod tracking;
 
 /// Scenario validation: every rule has an error naming file, field and rule.
 #[path = "suite/scenario.rs"]

@@ -126,3 +126,78 @@ fn joint_jacobians_match_central_differences() {
         );
     }
 }
+
+/// The analytic plant, open loop, under a fixed joint-rate sequence (one rate per sample).
+fn open_loop_pose(sc: &Scenario, substeps: usize, rates: &[DVector<f64>], dt: f64) -> State {
+    use freefloat::plant::{analytic::AnalyticPlant, Plant};
+    let mut p = AnalyticPlant::new(&sc.system, &sc.initial, substeps);
+    for r in rates {
+        p.apply(r).unwrap();
+        p.advance(dt).unwrap();
+    }
+    p.state()
+}
+
+fn pose_distance(a: &State, b: &State) -> f64 {
+    let dp = (a.root.translation.vector - b.root.translation.vector).norm();
+    let dr = se3::log(&(a.root.rotation * b.root.rotation.inverse())).norm();
+    dp.max(dr)
+}
+
+/// Joint rates that vary from sample to sample, large enough (0.5 rad/s) for the integrator
+/// error to stand above round-off.
+fn rate_sequence(sc: &Scenario, samples: usize) -> Vec<DVector<f64>> {
+    let n = sc.system.dof();
+    (0..samples)
+        .map(|k| {
+            let t = k as f64 * sc.controller.period;
+            DVector::from_fn(n, |j, _| 0.5 * (1.3 * t + j as f64).sin())
+        })
+        .collect()
+}
+
+#[test]
+fn object_pose_integrator_is_fourth_order() {
+    for sc in [preset("ror", &[]), spatial()] {
+        // Samples of 0.2 s at up to 1 rad/s, so that the error at 1-4 substeps stands far above
+        // round-off (at the paper's 0.01 s it is already ~1e-13).
+        let dt = 0.2;
+        let rates: Vec<DVector<f64>> = rate_sequence(&sc, 10)
+            .into_iter()
+            .map(|r| r * 2.0)
+            .collect();
+        let reference = open_loop_pose(&sc, 256, &rates, dt);
+        let errs: Vec<f64> = [1, 2, 4, 8]
+            .iter()
+            .map(|&m| pose_distance(&open_loop_pose(&sc, m, &rates, dt), &reference))
+            .collect();
+        let orders: Vec<f64> = errs.windows(2).map(|w| (w[0] / w[1]).log2()).collect();
+        println!(
+            "{}: pose error at 1, 2, 4, 8 substeps of 0.2 s {errs:?}, observed orders {orders:.2?}",
+            sc.name
+        );
+        // RKMK4 with the third-order dexp^-1: order 4, i.e. a ratio of 16 per halving.
+        for o in orders {
+            assert!(
+                (o - 4.0).abs() < 0.3,
+                "{}: observed order {o:.2} is not 4",
+                sc.name
+            );
+        }
+    }
+}
+
+#[test]
+fn default_substeps_are_within_1e9_of_ten_times_as_many() {
+    let sc = preset("ror", &[]);
+    let rates = rate_sequence(&sc, 1500);
+    let m = sc.analytic.substeps;
+    let a = open_loop_pose(&sc, m, &rates, sc.controller.period);
+    let b = open_loop_pose(&sc, 10 * m, &rates, sc.controller.period);
+    let d = pose_distance(&a, &b);
+    println!(
+        "ror, 15 s at 0.5 rad/s: |pose({m}) - pose({})| = {d:.2e} (m or rad)",
+        10 * m
+    );
+    assert!(d < 1e-9, "pose differs by {d:.3e} from the 10x-substep run");
+}

@@ -1,0 +1,189 @@
+//! The analytic plant: joint rates held over each sample, joint coordinates integrated exactly
+//! (they are linear in time under a zero-order hold), and the object's pose integrated from
+//! momentum conservation, `(v0, w0) = -H_s^-1 H_m qdot` (Eq. 4), with a fourth-order
+//! Runge-Kutta-Munthe-Kaas step on SO(3) for the attitude (kept a unit quaternion by
+//! construction) and classical RK4 for the object's centre of mass.
+
+use super::{Plant, PlantError};
+use crate::gjm::{base_map_from_kin, GjmWorkspace};
+use crate::kinematics::{body_twists, forward_kinematics};
+use crate::model::System;
+use crate::momentum::total_momentum;
+use crate::se3::{dexp_inv, exp};
+use crate::state::{Momentum, State, Twist};
+use nalgebra::{DVector, Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
+
+/// The analytic momentum-conserving plant.
+#[derive(Debug, Clone)]
+pub struct AnalyticPlant {
+    sys: System,
+    state: State,
+    qdot: DVector<f64>,
+    time: f64,
+    substeps: usize,
+    ws: GjmWorkspace,
+}
+
+impl AnalyticPlant {
+    /// A plant at `initial`, at rest, taking `substeps` RK4 steps per [`Plant::advance`].
+    pub fn new(sys: &System, initial: &State, substeps: usize) -> Self {
+        Self {
+            sys: sys.clone(),
+            state: initial.clone(),
+            qdot: DVector::zeros(sys.dof()),
+            time: 0.0,
+            substeps: substeps.max(1),
+            ws: GjmWorkspace::new(sys),
+        }
+    }
+
+    /// The object twist `(v0, w0)` at configuration `(attitude, q)` for joint rates `qdot`.
+    fn twist_at(
+        &mut self,
+        attitude: &UnitQuaternion<f64>,
+        q: &DVector<f64>,
+    ) -> Result<(Vector3<f64>, Vector3<f64>), PlantError> {
+        // The map is invariant under translation: evaluate with the object frame at the origin.
+        let st = State::new(
+            Isometry3::from_parts(Translation3::identity(), *attitude),
+            q.clone(),
+        );
+        forward_kinematics(&self.sys, &st, &mut self.ws.kin);
+        let map = base_map_from_kin(&self.sys, &mut self.ws).map_err(|e| PlantError::Numeric {
+            plant: "analytic".into(),
+            time: self.time,
+            message: e.to_string(),
+        })?;
+        let tw = map * &self.qdot;
+        Ok((
+            Vector3::new(tw[0], tw[1], tw[2]),
+            Vector3::new(tw[3], tw[4], tw[5]),
+        ))
+    }
+
+    /// One RKMK4 step of length `h`.
+    fn rk4(&mut self, h: f64) -> Result<(), PlantError> {
+        let com_local = self.sys.bodies[0].com;
+        let r0 = self.state.root.rotation;
+        let c0 = self
+            .state
+            .root
+            .transform_point(&Point3::from(com_local))
+            .coords;
+        let q0 = self.state.q.clone();
+        let q_half = &q0 + &self.qdot * (0.5 * h);
+        let q_end = &q0 + &self.qdot * h;
+
+        let (v1, w1) = self.twist_at(&r0, &q0)?;
+        let k1 = w1;
+        let u2 = k1 * (0.5 * h);
+        let (v2, w2) = self.twist_at(&(exp(&u2) * r0), &q_half)?;
+        let k2 = dexp_inv(&u2, &w2);
+        let u3 = k2 * (0.5 * h);
+        let (v3, w3) = self.twist_at(&(exp(&u3) * r0), &q_half)?;
+        let k3 = dexp_inv(&u3, &w3);
+        let u4 = k3 * h;
+        let (v4, w4) = self.twist_at(&(exp(&u4) * r0), &q_end)?;
+        let k4 = dexp_inv(&u4, &w4);
+
+        let rot = exp(&((k1 + 2.0 * k2 + 2.0 * k3 + k4) * (h / 6.0))) * r0;
+        let c = c0 + (v1 + 2.0 * v2 + 2.0 * v3 + v4) * (h / 6.0);
+        let origin = c - rot * com_local;
+        self.state = State::new(
+            Isometry3::from_parts(Translation3::from(origin), rot),
+            q_end,
+        );
+        Ok(())
+    }
+
+    /// Twists of every body now (velocity of each centre of mass, angular velocity).
+    pub fn body_twists(&self) -> Vec<Twist> {
+        let mut ws = self.ws.clone();
+        forward_kinematics(&self.sys, &self.state, &mut ws.kin);
+        // H_s is the locked inertia of the whole system, invertible for positive masses; should it
+        // ever fail, NaN readings make the failure visible downstream.
+        let map = base_map_from_kin(&self.sys, &mut ws)
+            .unwrap_or_else(|_| nalgebra::Matrix6xX::from_element(self.sys.dof(), f64::NAN));
+        let tw = map * &self.qdot;
+        body_twists(
+            &self.sys,
+            &ws.kin,
+            &Twist::from_slice(tw.as_slice()),
+            &self.qdot,
+        )
+    }
+}
+
+impl Plant for AnalyticPlant {
+    fn name(&self) -> &str {
+        "analytic"
+    }
+
+    fn system(&self) -> &System {
+        &self.sys
+    }
+
+    fn time(&self) -> f64 {
+        self.time
+    }
+
+    fn state(&self) -> State {
+        self.state.clone()
+    }
+
+    fn apply(&mut self, qdot: &DVector<f64>) -> Result<(), PlantError> {
+        if qdot.len() != self.sys.dof() {
+            return Err(PlantError::Size {
+                plant: "analytic".into(),
+                got: qdot.len(),
+                expected: self.sys.dof(),
+            });
+        }
+        self.qdot.copy_from(qdot);
+        Ok(())
+    }
+
+    fn advance(&mut self, dt: f64) -> Result<(), PlantError> {
+        let h = dt / self.substeps as f64;
+        for _ in 0..self.substeps {
+            self.rk4(h)?;
+        }
+        self.time += dt;
+        let ok = self.state.q.iter().all(|x| x.is_finite())
+            && self
+                .state
+                .root
+                .translation
+                .vector
+                .iter()
+                .all(|x| x.is_finite())
+            && self
+                .state
+                .root
+                .rotation
+                .coords
+                .iter()
+                .all(|x| x.is_finite());
+        if ok {
+            Ok(())
+        } else {
+            Err(PlantError::NotFinite {
+                plant: "analytic".into(),
+                time: self.time,
+            })
+        }
+    }
+
+    fn joint_rates(&self) -> DVector<f64> {
+        self.qdot.clone()
+    }
+
+    fn object_twist(&self) -> Twist {
+        self.body_twists()[0]
+    }
+
+    fn momentum(&self) -> Momentum {
+        let kin = crate::kinematics::Kinematics::of(&self.sys, &self.state);
+        total_momentum(&self.sys, &kin, &self.body_twists())
+    }
+}
