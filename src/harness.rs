@@ -56,6 +56,8 @@ pub struct Trajectory {
     pub plant: String,
     /// Samples `0..=N`.
     pub samples: Vec<Sample>,
+    /// Unit-rate probes of every joint, at the samples asked for.
+    pub probes: Vec<(usize, Vec<crate::plant::Probe>)>,
 }
 
 /// Why a run stopped.
@@ -82,12 +84,26 @@ pub enum RunError {
     },
 }
 
-/// Runs every plant closed-loop with its own copy of the controller for the scenario's whole
-/// course. `observe` sees each sample of all plants as soon as it exists and may stop the run by
-/// returning an error message.
-pub fn run_closed_loop(
+/// Where each plant's joint rates come from.
+#[derive(Debug, Clone)]
+pub enum Drive {
+    /// Closed loop: each plant with its own copy of the controller.
+    ClosedLoop,
+    /// Open loop: the given rate sequence (one per sample, e.g. the analytic run's applied
+    /// rates) is played into every plant; the controller only measures the task error.
+    Replay(Vec<DVector<f64>>),
+}
+
+/// Runs every plant for the scenario's whole course, in lock-step, sample by sample.
+///
+/// At each sample in `probe_at` every plant is also probed (on a copy) with a unit rate on
+/// each joint alone for one sample. `observe` sees each sample of all plants as soon as it
+/// exists and may stop the run by returning an error message.
+pub fn run(
     sc: &Scenario,
     plants: &mut [&mut dyn Plant],
+    drive: &Drive,
+    probe_at: &[usize],
     mut observe: impl FnMut(usize, &[&Sample]) -> Result<(), String>,
 ) -> Result<Vec<Trajectory>, RunError> {
     let n = sc.samples();
@@ -101,6 +117,7 @@ pub fn run_closed_loop(
         .map(|p| Trajectory {
             plant: p.name().to_string(),
             samples: Vec::with_capacity(n + 1),
+            probes: Vec::new(),
         })
         .collect();
     for k in 0..=n {
@@ -113,8 +130,24 @@ pub fn run_closed_loop(
                         plant: plant.name().to_string(),
                         source,
                     })?;
+            if probe_at.contains(&k) {
+                let mut probes = Vec::new();
+                for j in 0..plant.system().dof() {
+                    if let Some(p) = plant.probe(j, 1.0, period) {
+                        probes.push(p?);
+                    }
+                }
+                out[i].probes.push((k, probes));
+            }
+            let applied = match drive {
+                Drive::ClosedLoop => c.applied.clone(),
+                Drive::Replay(rates) => rates
+                    .get(k)
+                    .cloned()
+                    .unwrap_or_else(|| DVector::zeros(plant.system().dof())),
+            };
             let readings = if k < n {
-                plant.apply(&c.applied)?;
+                plant.apply(&applied)?;
                 plant.advance(period)?;
                 Some(Readings {
                     joint_rates: plant.joint_rates(),
@@ -133,7 +166,7 @@ pub fn run_closed_loop(
                 actual: c.actual,
                 error: c.error,
                 commanded: c.computed,
-                applied: c.applied,
+                applied,
                 sigma_min: c.sigma_min,
                 readings,
             });
@@ -144,6 +177,15 @@ pub fn run_closed_loop(
     Ok(out)
 }
 
+/// Runs every plant closed-loop with its own copy of the controller (see [`run`]).
+pub fn run_closed_loop(
+    sc: &Scenario,
+    plants: &mut [&mut dyn Plant],
+    observe: impl FnMut(usize, &[&Sample]) -> Result<(), String>,
+) -> Result<Vec<Trajectory>, RunError> {
+    run(sc, plants, &Drive::ClosedLoop, &[], observe)
+}
+
 /// Runs the scenario closed-loop on the analytic plant alone.
 pub fn run_analytic(sc: &Scenario) -> Result<Trajectory, RunError> {
     let mut plant =
@@ -151,4 +193,11 @@ pub fn run_analytic(sc: &Scenario) -> Result<Trajectory, RunError> {
     let mut plants: Vec<&mut dyn Plant> = vec![&mut plant];
     let mut out = run_closed_loop(sc, &mut plants, |_, _| Ok(()))?;
     Ok(out.remove(0))
+}
+
+impl Trajectory {
+    /// The rates each sample held, for replaying this run into another plant.
+    pub fn applied_rates(&self) -> Vec<DVector<f64>> {
+        self.samples.iter().map(|s| s.applied.clone()).collect()
+    }
 }

@@ -18,6 +18,7 @@
 //! * [`control`], [`plant`], [`harness`], [`report`]: the RMRC controller, the plants it drives
 //!   behind one [`plant::Plant`] trait, the loop that steps them, and what is reported.
 
+pub mod compare;
 pub mod control;
 pub mod error;
 pub mod gjm;

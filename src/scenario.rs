@@ -6,6 +6,7 @@
 //! embedded in the binary ([`preset`]).
 
 use crate::error::{ModelError, ScenarioError};
+use crate::plant::engine::EngineSpec;
 use crate::model::{validate_body, Body, Joint, JointKind, Robot, Shape, System};
 use crate::state::State;
 use nalgebra::{DVector, Isometry3, Matrix3, Translation3, Unit, UnitQuaternion, Vector3};
@@ -323,6 +324,9 @@ pub struct RawScenario {
     /// The analytic plant.
     #[serde(default)]
     pub analytic: AnalyticSpec,
+    /// The rapier engine plants.
+    #[serde(default)]
+    pub engine: EngineSpec,
 }
 
 /// A validated scenario.
@@ -347,6 +351,8 @@ pub struct Scenario {
     pub communication_delays: Vec<usize>,
     /// The analytic plant.
     pub analytic: AnalyticSpec,
+    /// The rapier engine plants.
+    pub engine: EngineSpec,
     /// The text it was read from, with overrides applied (serialised back to TOML).
     pub source: String,
     /// Where it came from (a path, or `<preset NAME>`).
@@ -627,6 +633,7 @@ fn build(raw: RawScenario, source: String, origin: &Path) -> Result<Scenario, Mo
     let initial = State::new(iso(o.position, o.rpy_deg), DVector::from_vec(q0));
     validate_task(&raw.task, &system)?;
     validate_controller(&raw.controller, raw.task.planar)?;
+    raw.engine.validate()?;
     if raw.analytic.substeps == 0 {
         return Err(ModelError::new("analytic.substeps", "must be at least 1"));
     }
@@ -640,6 +647,7 @@ fn build(raw: RawScenario, source: String, origin: &Path) -> Result<Scenario, Mo
         controller: raw.controller,
         communication_delays: delays,
         analytic: raw.analytic,
+        engine: raw.engine,
         source,
         origin: origin.to_path_buf(),
     })

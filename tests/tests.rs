@@ -17,6 +17,14 @@ mod analytic;
 #[path = "suite/tracking.rs"]
 mod tracking;
 
+/// The rapier models against the GJM: mass properties, the engine's traps, agreement bounds.
+#[path = "suite/engine.rs"]
+mod engine;
+
+/// MCAP logs: round trip, safe writing, determinism.
+#[path = "suite/logs.rs"]
+mod logs;
+
 /// Scenario validation: every rule has an error naming file, field and rule.
 #[path = "suite/scenario.rs"]
 mod scenario;

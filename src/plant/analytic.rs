@@ -186,4 +186,9 @@ impl Plant for AnalyticPlant {
         let kin = crate::kinematics::Kinematics::of(&self.sys, &self.state);
         total_momentum(&self.sys, &kin, &self.body_twists())
     }
+
+    fn probe(&self, joint: usize, rate: f64, dt: f64) -> Option<Result<super::Probe, PlantError>> {
+        let mut clone = self.clone();
+        Some(super::run_probe(&mut clone, joint, rate, dt))
+    }
 }

@@ -1,8 +1,12 @@
 //! The plants the controller drives, behind one [`Plant`] trait so that the harness cannot
-//! tell them apart: the analytic momentum-conserving stepper ([`analytic`]) and, later, the
-//! rapier3d-f64 engine.
+//! tell them apart: the analytic momentum-conserving stepper ([`analytic`]) and the
+//! rapier3d-f64 engine in two formulations, reduced-coordinate multibody ([`multibody`]) and
+//! rigid bodies with impulse joints ([`impulse`]).
 
 pub mod analytic;
+pub mod engine;
+pub mod impulse;
+pub mod multibody;
 
 use crate::model::System;
 use crate::state::{Momentum, State, Twist};
@@ -65,4 +69,38 @@ pub trait Plant {
     fn object_twist(&self) -> Twist;
     /// Total momentum now (linear, and angular about the world origin).
     fn momentum(&self) -> Momentum;
+    /// The response to a rate `rate` on joint `joint` alone, held for `dt` from rest at the
+    /// current configuration, computed on a copy (the plant itself is untouched). `None` for a
+    /// plant that cannot be copied.
+    fn probe(&self, _joint: usize, _rate: f64, _dt: f64) -> Option<Result<Probe, PlantError>> {
+        None
+    }
+}
+
+/// A plant's response to a unit-rate probe of one joint (see [`Plant::probe`]).
+#[derive(Debug, Clone)]
+pub struct Probe {
+    /// The joint probed.
+    pub joint: usize,
+    /// The configuration at the end of the probe.
+    pub state: State,
+    /// The object's twist at the end.
+    pub twist: Twist,
+    /// All joint rates at the end (the probed one near `rate`, the others near 0).
+    pub joint_rates: DVector<f64>,
+}
+
+/// Runs a probe on a plant already brought to rest: applies `rate` to `joint` alone and
+/// advances by `dt`.
+pub fn run_probe(p: &mut dyn Plant, joint: usize, rate: f64, dt: f64) -> Result<Probe, PlantError> {
+    let mut u = DVector::zeros(p.system().dof());
+    u[joint] = rate;
+    p.apply(&u)?;
+    p.advance(dt)?;
+    Ok(Probe {
+        joint,
+        state: p.state(),
+        twist: p.object_twist(),
+        joint_rates: p.joint_rates(),
+    })
 }

@@ -1,0 +1,1 @@
+//! MCAP log round trip (written by the log module's author).
