@@ -2,10 +2,13 @@
 
 use anyhow::{bail, Context, Result};
 use clap::{Parser, Subcommand};
+use freefloat::compare::agreement_figures;
 use freefloat::gjm::{gjm, GjmWorkspace, InterestPoint, ROW_NAMES};
-use freefloat::harness::run_closed_loop;
+use freefloat::harness::{Drive, Trajectory};
 use freefloat::model::JointKind;
 use freefloat::plant::analytic::AnalyticPlant;
+use freefloat::plant::impulse::ImpulsePlant;
+use freefloat::plant::multibody::MultibodyPlant;
 use freefloat::plant::Plant;
 use freefloat::report::{plant_figures, settings_json, write_plots, Report};
 use freefloat::scenario::{self, Scenario};
@@ -18,6 +21,12 @@ use std::process::ExitCode;
 enum EngineChoice {
     /// The analytic stepper alone.
     None,
+    /// The rapier reduced-coordinate multibody.
+    Multibody,
+    /// The rapier rigid bodies with impulse joints.
+    Impulse,
+    /// Both rapier formulations.
+    All,
 }
 
 #[derive(clap::Args)]
@@ -25,8 +34,15 @@ struct RunArgs {
     /// Scenario file or preset name (`ro`, `ror`); default: the paper's R-O-R system, embedded.
     scenario: Option<String>,
     /// Plants to run beside the analytic stepper.
-    #[arg(long, value_enum, default_value = "none")]
+    #[arg(long, value_enum, default_value = "multibody")]
     engine: EngineChoice,
+    /// Replay the analytic run's joint rates into the engines open loop instead of closing
+    /// each engine's own loop.
+    #[arg(long)]
+    replay: bool,
+    /// Engine substeps per sample (overrides `engine.substeps`).
+    #[arg(long)]
+    substeps: Option<usize>,
     /// Override a scenario field, e.g. `--set controller.computation_delay=0`.
     #[arg(long = "set", value_name = "FIELD=VALUE")]
     set: Vec<String>,
@@ -36,6 +52,24 @@ struct RunArgs {
     /// Do not write the SVG plots.
     #[arg(long)]
     no_plots: bool,
+}
+
+#[derive(clap::Args)]
+struct ConvergeArgs {
+    /// Scenario file or preset name; default: the paper's R-O-R system.
+    scenario: Option<String>,
+    /// The engine formulation to study (`multibody` or `impulse`).
+    #[arg(long, value_enum, default_value = "multibody")]
+    engine: EngineChoice,
+    /// Substep counts to run, increasing.
+    #[arg(long, value_delimiter = ',', default_value = "1,2,4,8,16")]
+    substeps: Vec<usize>,
+    /// Override a scenario field.
+    #[arg(long = "set", value_name = "FIELD=VALUE")]
+    set: Vec<String>,
+    /// Folder for the study's JSON.
+    #[arg(long, default_value = "logs")]
+    out: PathBuf,
 }
 
 /// Cross-validation harness for free-floating space robots: the momentum-based Generalized
@@ -52,6 +86,9 @@ enum Command {
     /// Run a scenario closed-loop on the chosen plants, print the summary, write the report
     /// and plots.
     Run(RunArgs),
+    /// Convergence study: the engine replaying the analytic joint rates at 1, 2, 4, 8, 16
+    /// substeps; fitted order and extrapolation to a zero substep.
+    Converge(ConvergeArgs),
     /// Print the Generalized Jacobian Matrix J* (Eq. 5 / 7) at the initial pose or at given
     /// joint angles.
     Jacobian {
@@ -76,6 +113,7 @@ pub fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Run(args) => run(args),
+        Command::Converge(args) => converge(args),
         Command::Jacobian {
             scenario,
             angles,
@@ -172,43 +210,98 @@ fn jacobian(spec: &str, angles: Option<Vec<f64>>, json: bool, set: &[String]) ->
 
 fn run(args: RunArgs) -> Result<ExitCode> {
     let spec = args.scenario.as_deref().unwrap_or("ror");
-    let sc = load(spec, &args.set)?;
-    let _ = args.engine;
-    let mut analytic = AnalyticPlant::new(&sc.system, &sc.initial, sc.analytic.substeps);
+    let mut set = args.set.clone();
+    if let Some(m) = args.substeps {
+        set.push(format!("engine.substeps={m}"));
+    }
+    let sc = load(spec, &set)?;
     let n = sc.samples();
-    let bar = indicatif::ProgressBar::new(n as u64 + 1);
-    bar.set_style(
-        indicatif::ProgressStyle::with_template("{msg} [{bar:40}] {pos}/{len} samples ({eta})")
-            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+    let bar = progress(
+        n,
+        &format!(
+            "{} ({})",
+            sc.name,
+            if args.replay { "replay" } else { "closed loop" }
+        ),
     );
-    bar.set_message(format!("running {}", sc.name));
-    let trajs = {
+    let mut analytic = AnalyticPlant::new(&sc.system, &sc.initial, sc.analytic.substeps);
+    let mut engines: Vec<Box<dyn Plant>> = Vec::new();
+    if matches!(args.engine, EngineChoice::Multibody | EngineChoice::All) {
+        engines.push(Box::new(MultibodyPlant::new(
+            &sc.system,
+            &sc.initial,
+            &sc.engine,
+        )?));
+    }
+    if matches!(args.engine, EngineChoice::Impulse | EngineChoice::All) {
+        engines.push(Box::new(ImpulsePlant::new(
+            &sc.system,
+            &sc.initial,
+            &sc.engine,
+        )?));
+    }
+    let probe_at = [0, n / 2, n];
+    let started = std::time::Instant::now();
+    let trajs = if args.replay {
+        // The analytic run first, closed loop; then its rates into the engines, open loop.
+        let reference = run_harness(
+            &sc,
+            vec![&mut analytic],
+            &Drive::ClosedLoop,
+            &probe_at,
+            &bar,
+        )?;
+        let drive = Drive::Replay(reference[0].applied_rates());
+        let mut all = reference;
+        if !engines.is_empty() {
+            bar.set_position(0);
+            let plants = engines
+                .iter_mut()
+                .map(|e| e.as_mut() as &mut dyn Plant)
+                .collect();
+            all.extend(run_harness(&sc, plants, &drive, &probe_at, &bar)?);
+        }
+        all
+    } else {
         let mut plants: Vec<&mut dyn Plant> = vec![&mut analytic];
-        run_closed_loop(&sc, &mut plants, |_, _| {
-            bar.inc(1);
-            Ok(())
-        })
+        plants.extend(engines.iter_mut().map(|e| e.as_mut() as &mut dyn Plant));
+        run_harness(&sc, plants, &Drive::ClosedLoop, &probe_at, &bar)?
     };
+    let wall = started.elapsed().as_secs_f64();
     bar.finish_and_clear();
-    let trajs = trajs.with_context(|| format!("running scenario '{}'", sc.name))?;
+    let mut plants = Vec::new();
+    for t in &trajs {
+        let mut f = plant_figures(&sc.system, t);
+        f.0.extend(agreement_figures(&sc.system, &trajs[0], t).0);
+        plants.push((t.plant.clone(), f));
+    }
+    let mut settings = settings_json(&sc);
+    settings["mode"] = serde_json::json!(if args.replay { "replay" } else { "closed_loop" });
+    settings["engine"] = serde_json::to_value(sc.engine)?;
+    settings["probe_samples"] = serde_json::json!(probe_at);
     let report = Report {
         scenario: sc.name.clone(),
-        settings: settings_json(&sc),
-        plants: trajs
-            .iter()
-            .map(|t| (t.plant.clone(), plant_figures(&sc.system, t)))
-            .collect(),
+        settings,
+        plants,
         comparison: Default::default(),
     };
     println!(
-        "scenario '{}' ({}): {} samples of {} s, computation delay {} sample(s), communication delay {:?} sample(s)\n",
+        "scenario '{}' ({}): {} samples of {} s, {}, computation delay {} sample(s), communication delay {:?} sample(s)",
         sc.name,
         sc.origin.display(),
         n,
         sc.controller.period,
+        if args.replay { "engines replay the analytic joint rates open loop" } else { "closed loop, one controller per plant" },
         sc.controller.computation_delay,
         sc.communication_delays
     );
+    if !engines.is_empty() {
+        println!(
+            "engine: {} substeps per sample, {} PGS iterations, motor gain {:e}; wall time {:.2} s",
+            sc.engine.substeps, sc.engine.pgs_iterations, sc.engine.motor_gain, wall
+        );
+    }
+    println!();
     print!("{}", report.table());
     std::fs::create_dir_all(&args.out)
         .with_context(|| format!("creating {}", args.out.display()))?;
@@ -224,6 +317,90 @@ fn run(args: RunArgs) -> Result<ExitCode> {
             println!("plot:   {}", f.display());
         }
     }
+    Ok(ExitCode::SUCCESS)
+}
+
+fn progress(n: usize, what: &str) -> indicatif::ProgressBar {
+    let bar = indicatif::ProgressBar::new(n as u64 + 1);
+    bar.set_style(
+        indicatif::ProgressStyle::with_template("{msg} [{bar:40}] {pos}/{len} samples ({eta})")
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+    );
+    bar.set_message(what.to_string());
+    bar
+}
+
+fn run_harness(
+    sc: &Scenario,
+    mut plants: Vec<&mut dyn Plant>,
+    drive: &Drive,
+    probe_at: &[usize],
+    bar: &indicatif::ProgressBar,
+) -> Result<Vec<Trajectory>> {
+    freefloat::harness::run(sc, &mut plants, drive, probe_at, |_, _| {
+        bar.inc(1);
+        Ok(())
+    })
+    .with_context(|| format!("running scenario '{}'", sc.name))
+}
+
+fn converge(args: ConvergeArgs) -> Result<ExitCode> {
+    let spec = args.scenario.as_deref().unwrap_or("ror");
+    let sc = load(spec, &args.set)?;
+    let engine = match args.engine {
+        EngineChoice::Impulse => "impulse",
+        _ => "multibody",
+    };
+    let study = freefloat::compare::convergence(&sc, engine, &args.substeps)
+        .with_context(|| format!("convergence study of '{}'", sc.name))?;
+    println!(
+        "convergence of the {engine} engine on '{}': the analytic run's joint rates replayed open loop, T = {} s\n",
+        sc.name, sc.controller.period
+    );
+    println!(
+        "{:>8} {:>10} {:>14} {:>14} {:>14} {:>12} {:>12} {:>10}",
+        "substeps",
+        "h [s]",
+        "final dp [m]",
+        "final dth [deg]",
+        "max dth [deg]",
+        "gjm median",
+        "L drift",
+        "us/sample"
+    );
+    for l in &study.levels {
+        println!(
+            "{:>8} {:>10.2e} {:>14.3e} {:>14.3e} {:>14.3e} {:>12.3e} {:>12.3e} {:>10.0}",
+            l.substeps,
+            l.h,
+            l.final_position,
+            l.final_attitude_deg,
+            l.max_attitude_deg,
+            l.gjm_median,
+            l.angular_momentum_drift,
+            l.cost_us_per_sample
+        );
+    }
+    println!(
+        "\nfitted order of the final divergence in h: {:.3} (pairwise: {})",
+        study.order,
+        study
+            .pairwise_orders
+            .iter()
+            .map(|o| format!("{o:.3}"))
+            .collect::<Vec<_>>()
+            .join(", ")
+    );
+    if let Some(f) = study.levels.last() {
+        println!(
+            "extrapolated to h = 0: {:.3e} m, {:.3e} deg (finest level: {:.3e} m, {:.3e} deg): what is left is model mismatch",
+            study.extrapolated_position, study.extrapolated_attitude_deg, f.final_position, f.final_attitude_deg
+        );
+    }
+    std::fs::create_dir_all(&args.out)?;
+    let path = args.out.join(format!("{}.converge.json", sc.name));
+    write_atomically(&path, serde_json::to_string_pretty(&study)?.as_bytes())?;
+    println!("study:  {}", path.display());
     Ok(ExitCode::SUCCESS)
 }
 

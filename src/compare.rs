@@ -52,7 +52,10 @@ impl Stats {
         if v.is_empty() {
             return Self::default();
         }
-        let mut s: Vec<f64> = v.iter().map(|x| if x.is_nan() { f64::INFINITY } else { *x }).collect();
+        let mut s: Vec<f64> = v
+            .iter()
+            .map(|x| if x.is_nan() { f64::INFINITY } else { *x })
+            .collect();
         s.sort_by(|a, b| a.total_cmp(b));
         let at = |q: f64| s[((s.len() - 1) as f64 * q).round() as usize];
         Self {
@@ -74,14 +77,22 @@ pub struct GjmPrediction {
     pub floor: f64,
 }
 
-/// GJM prediction error at the end of every sample interval of `traj`.
+/// GJM prediction error at the end of every sample interval of `traj`: the plant's twist and
+/// joint rates at the end of the interval, `J*` at the plant's configuration there.
 pub fn gjm_prediction(sys: &System, traj: &Trajectory) -> GjmPrediction {
+    gjm_prediction_at(sys, traj, false)
+}
+
+/// [`gjm_prediction`] with `J*` evaluated at the configuration at the *start* of each
+/// interval instead (`at_start = true`): how much the choice of evaluation point matters.
+pub fn gjm_prediction_at(sys: &System, traj: &Trajectory, at_start: bool) -> GjmPrediction {
     let mut ws = GjmWorkspace::new(sys);
     let mut abs = Vec::new();
     let mut size = Vec::new();
     for s in &traj.samples {
         if let Some(r) = &s.readings {
-            let pred = predicted_twist(sys, &r.state, &r.joint_rates, &mut ws);
+            let at = if at_start { &s.state } else { &r.state };
+            let pred = predicted_twist(sys, at, &r.joint_rates, &mut ws);
             let actual = r.object_twist.to_vector();
             abs.push((actual - pred).norm());
             size.push(actual.norm());
@@ -89,7 +100,11 @@ pub fn gjm_prediction(sys: &System, traj: &Trajectory) -> GjmPrediction {
     }
     let peak = size.iter().copied().fold(0.0, f64::max);
     let floor = (0.01 * peak).max(f64::MIN_POSITIVE);
-    let relative = abs.iter().zip(&size).map(|(a, s)| a / s.max(floor)).collect();
+    let relative = abs
+        .iter()
+        .zip(&size)
+        .map(|(a, s)| a / s.max(floor))
+        .collect();
     GjmPrediction {
         relative,
         absolute: abs,
@@ -120,7 +135,8 @@ pub fn divergence(sys: &System, a: &Trajectory, b: &Trajectory) -> Vec<(f64, f64
         .iter()
         .zip(&b.samples)
         .map(|(x, y)| {
-            let dp = (x.state.root.transform_point(&com) - y.state.root.transform_point(&com)).norm();
+            let dp =
+                (x.state.root.transform_point(&com) - y.state.root.transform_point(&com)).norm();
             let dr = se3::log(&(x.state.root.rotation * y.state.root.rotation.inverse())).norm();
             (dp, dr)
         })
@@ -131,7 +147,10 @@ pub fn divergence(sys: &System, a: &Trajectory, b: &Trajectory) -> Vec<(f64, f64
 /// (centre-of-mass position [m], rotation vector [rad]), for Richardson extrapolation.
 pub fn final_difference(sys: &System, a: &Trajectory, b: &Trajectory) -> Vector6<f64> {
     let com = Point3::from(sys.bodies[0].com);
-    let (x, y) = (&a.samples[a.samples.len() - 1], &b.samples[b.samples.len() - 1]);
+    let (x, y) = (
+        &a.samples[a.samples.len() - 1],
+        &b.samples[b.samples.len() - 1],
+    );
     let dp = y.state.root.transform_point(&com) - x.state.root.transform_point(&com);
     let dr = se3::log(&(y.state.root.rotation * x.state.root.rotation.inverse()));
     Vector6::new(dp.x, dp.y, dp.z, dr.x, dr.y, dr.z)
@@ -141,7 +160,11 @@ pub fn final_difference(sys: &System, a: &Trajectory, b: &Trajectory) -> Vector6
 pub fn motor_tracking(traj: &Trajectory) -> Vec<f64> {
     traj.samples
         .iter()
-        .filter_map(|s| s.readings.as_ref().map(|r| (&r.joint_rates - &s.applied).amax()))
+        .filter_map(|s| {
+            s.readings
+                .as_ref()
+                .map(|r| (&r.joint_rates - &s.applied).amax())
+        })
         .collect()
 }
 
@@ -162,4 +185,221 @@ pub fn fitted_order(x: &[f64], y: &[f64]) -> f64 {
     let sxy: f64 = pts.iter().map(|p| (p.0 - mx) * (p.1 - my)).sum();
     let sxx: f64 = pts.iter().map(|p| (p.0 - mx) * (p.0 - mx)).sum();
     sxy / sxx
+}
+
+/// One level of a convergence study.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct Level {
+    /// Engine substeps per sample.
+    pub substeps: usize,
+    /// Substep length [s].
+    pub h: f64,
+    /// Final object pose difference against the analytic run, signed: centre-of-mass
+    /// position [m] and rotation vector [rad].
+    pub final_difference: [f64; 6],
+    /// |final position difference| [m].
+    pub final_position: f64,
+    /// |final attitude difference| [deg].
+    pub final_attitude_deg: f64,
+    /// Largest attitude divergence over the run [deg].
+    pub max_attitude_deg: f64,
+    /// Median relative GJM prediction error.
+    pub gjm_median: f64,
+    /// Largest |L| over the run relative to its scale.
+    pub angular_momentum_drift: f64,
+    /// Wall-clock cost per sample of the engine run [us] (indicative; see the benches).
+    pub cost_us_per_sample: f64,
+}
+
+/// A convergence study: the engine replaying the analytic run's joint rates open loop at
+/// increasing substep counts.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct Convergence {
+    /// The engine formulation.
+    pub engine: String,
+    /// The levels, coarsest first.
+    pub levels: Vec<Level>,
+    /// Least-squares order of |final difference| against h.
+    pub order: f64,
+    /// Order of each successive pair of levels.
+    pub pairwise_orders: Vec<f64>,
+    /// Richardson extrapolation of the final difference to h = 0 (with the fitted order) from
+    /// the two finest levels: what is left is model mismatch. Position [m], attitude [deg].
+    pub extrapolated_position: f64,
+    /// See `extrapolated_position`; attitude [deg].
+    pub extrapolated_attitude_deg: f64,
+}
+
+/// Runs the convergence study of `engine` ("multibody" or "impulse") on `sc` at each substep
+/// count in `substeps` (increasing).
+pub fn convergence(
+    sc: &crate::scenario::Scenario,
+    engine: &str,
+    substeps: &[usize],
+) -> Result<Convergence, crate::harness::RunError> {
+    use crate::harness::{run, run_analytic, Drive};
+    use crate::plant::{impulse::ImpulsePlant, multibody::MultibodyPlant, Plant};
+    let reference = run_analytic(sc)?;
+    let drive = Drive::Replay(reference.applied_rates());
+    let mut levels = Vec::new();
+    for &m in substeps {
+        let mut spec = sc.engine;
+        spec.substeps = m;
+        let started = std::time::Instant::now();
+        let mut plant: Box<dyn Plant> = match engine {
+            "impulse" => Box::new(ImpulsePlant::new(&sc.system, &sc.initial, &spec)?),
+            _ => Box::new(MultibodyPlant::new(&sc.system, &sc.initial, &spec)?),
+        };
+        let mut plants: Vec<&mut dyn Plant> = vec![plant.as_mut()];
+        let traj = run(sc, &mut plants, &drive, &[], |_, _| Ok(()))?.remove(0);
+        let cost = started.elapsed().as_secs_f64() * 1e6 / sc.samples().max(1) as f64;
+        let d = final_difference(&sc.system, &reference, &traj);
+        let div = divergence(&sc.system, &reference, &traj);
+        let figs = crate::report::plant_figures(&sc.system, &traj);
+        levels.push(Level {
+            substeps: m,
+            h: sc.controller.period / m as f64,
+            final_difference: [d[0], d[1], d[2], d[3], d[4], d[5]],
+            final_position: d.fixed_rows::<3>(0).norm(),
+            final_attitude_deg: d.fixed_rows::<3>(3).norm().to_degrees(),
+            max_attitude_deg: div.iter().map(|x| x.1).fold(0.0, f64::max).to_degrees(),
+            gjm_median: Stats::of(&gjm_prediction(&sc.system, &traj).relative).median,
+            angular_momentum_drift: figs
+                .get("relative_angular_momentum_drift")
+                .map(|f| f.value)
+                .unwrap_or(f64::NAN),
+            cost_us_per_sample: cost,
+        });
+    }
+    let h: Vec<f64> = levels.iter().map(|l| l.h).collect();
+    let size: Vec<f64> = levels
+        .iter()
+        .map(|l| Vector6::from_row_slice(&l.final_difference).norm())
+        .collect();
+    let order = fitted_order(&h, &size);
+    let pairwise_orders = levels
+        .windows(2)
+        .map(|w| fitted_order(&[w[0].h, w[1].h], &[size_of(&w[0]), size_of(&w[1])]))
+        .collect();
+    let (mut ep, mut ea) = (f64::NAN, f64::NAN);
+    if levels.len() >= 2 {
+        let c = &levels[levels.len() - 2];
+        let f = &levels[levels.len() - 1];
+        let ratio = c.h / f.h;
+        let dc = Vector6::from_row_slice(&c.final_difference);
+        let df = Vector6::from_row_slice(&f.final_difference);
+        let d0 = df - (dc - df) / (ratio.powf(order) - 1.0);
+        ep = d0.fixed_rows::<3>(0).norm();
+        ea = d0.fixed_rows::<3>(3).norm().to_degrees();
+    }
+    Ok(Convergence {
+        engine: engine.to_string(),
+        levels,
+        order,
+        pairwise_orders,
+        extrapolated_position: ep,
+        extrapolated_attitude_deg: ea,
+    })
+}
+
+fn size_of(l: &Level) -> f64 {
+    Vector6::from_row_slice(&l.final_difference).norm()
+}
+
+/// The engine-agreement figures of a plant's run against the reference run `reference`
+/// (the analytic plant's, same drive): GJM prediction error, probed Jacobian, divergence,
+/// motor tracking.
+pub fn agreement_figures(
+    sys: &System,
+    reference: &Trajectory,
+    traj: &Trajectory,
+) -> crate::report::Figures {
+    let mut f = crate::report::Figures::default();
+    let g = gjm_prediction(sys, traj);
+    let gs = Stats::of(&g.relative);
+    f.push(
+        "gjm_prediction_error_median",
+        gs.median,
+        "1",
+        "|twist - J* qdot| / max(|twist|, floor), median over samples",
+    );
+    f.push(
+        "gjm_prediction_error_p95",
+        gs.p95,
+        "1",
+        "95th percentile of the same",
+    );
+    f.push(
+        "gjm_prediction_error_max",
+        gs.max,
+        "1",
+        "largest of the same",
+    );
+    f.push(
+        "gjm_prediction_floor",
+        g.floor,
+        "m/s, rad/s",
+        "floor: 1% of the run's peak object twist",
+    );
+    let gstart = Stats::of(&gjm_prediction_at(sys, traj, true).relative);
+    f.push(
+        "gjm_prediction_error_median_start_of_sample",
+        gstart.median,
+        "1",
+        "the same median with J* at the start-of-sample configuration",
+    );
+    let pe = probe_errors(sys, traj);
+    let pmax = pe.iter().map(|x| x.2).fold(0.0, f64::max);
+    f.push(
+        "probed_jacobian_error_max",
+        pmax,
+        "1",
+        "unit rate per joint from rest, one sample: |twist - J* qdot| / |J* qdot|",
+    );
+    let div = divergence(sys, reference, traj);
+    let last = div.last().copied().unwrap_or((0.0, 0.0));
+    f.push(
+        "final_divergence_position",
+        last.0,
+        "m",
+        "object centre of mass against the analytic run, at the end",
+    );
+    f.push(
+        "final_divergence_attitude",
+        last.1.to_degrees(),
+        "deg",
+        "object attitude against the analytic run, at the end",
+    );
+    f.push(
+        "max_divergence_position",
+        div.iter().map(|x| x.0).fold(0.0, f64::max),
+        "m",
+        "largest over the run",
+    );
+    f.push(
+        "max_divergence_attitude",
+        div.iter().map(|x| x.1).fold(0.0, f64::max).to_degrees(),
+        "deg",
+        "largest over the run",
+    );
+    let mt = Stats::of(&motor_tracking(traj));
+    f.push(
+        "motor_tracking_median",
+        mt.median,
+        "rad/s",
+        "|actual - applied joint rate|, median over samples",
+    );
+    f.push("motor_tracking_max", mt.max, "rad/s", "largest of the same");
+    let slip = traj
+        .samples
+        .iter()
+        .filter_map(|s| s.readings.as_ref().map(|r| r.joint_slip))
+        .fold(0.0, f64::max);
+    f.push(
+        "max_joint_slip",
+        slip,
+        "m",
+        "largest distance between the two halves of a joint anchor",
+    );
+    f
 }

@@ -47,6 +47,8 @@ pub struct Readings {
     pub momentum: Momentum,
     /// The configuration at the end of the interval.
     pub state: State,
+    /// How far the plant's joints are from holding [m] (see [`Plant::joint_slip`]).
+    pub joint_slip: f64,
 }
 
 /// One plant's whole run.
@@ -154,6 +156,7 @@ pub fn run(
                     object_twist: plant.object_twist(),
                     momentum: plant.momentum(),
                     state: plant.state(),
+                    joint_slip: plant.joint_slip(),
                 })
             } else {
                 None

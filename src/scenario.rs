@@ -6,8 +6,8 @@
 //! embedded in the binary ([`preset`]).
 
 use crate::error::{ModelError, ScenarioError};
-use crate::plant::engine::EngineSpec;
 use crate::model::{validate_body, Body, Joint, JointKind, Robot, Shape, System};
+use crate::plant::engine::EngineSpec;
 use crate::state::State;
 use nalgebra::{DVector, Isometry3, Matrix3, Translation3, Unit, UnitQuaternion, Vector3};
 use serde::{Deserialize, Serialize};

@@ -24,10 +24,10 @@ pub struct EngineSpec {
 }
 
 fn default_substeps() -> usize {
-    16
+    128
 }
 fn default_pgs() -> usize {
-    16
+    8
 }
 fn default_gain() -> f64 {
     1e5
@@ -51,10 +51,16 @@ impl EngineSpec {
             return Err(ModelError::new("engine.substeps", "must be at least 1"));
         }
         if self.pgs_iterations == 0 {
-            return Err(ModelError::new("engine.pgs_iterations", "must be at least 1"));
+            return Err(ModelError::new(
+                "engine.pgs_iterations",
+                "must be at least 1",
+            ));
         }
         if !(self.motor_gain.is_finite() && self.motor_gain > 0.0) {
-            return Err(ModelError::new("engine.motor_gain", "must be finite and > 0"));
+            return Err(ModelError::new(
+                "engine.motor_gain",
+                "must be finite and > 0",
+            ));
         }
         Ok(())
     }
@@ -101,11 +107,12 @@ impl Clone for World {
 impl World {
     /// An empty world with the given settings.
     pub fn new(spec: &EngineSpec) -> Self {
-        let mut params = IntegrationParameters::default();
-        params.num_solver_iterations = spec.substeps;
-        params.num_internal_pgs_iterations = spec.pgs_iterations;
         Self {
-            params,
+            params: IntegrationParameters {
+                num_solver_iterations: spec.substeps,
+                num_internal_pgs_iterations: spec.pgs_iterations,
+                ..Default::default()
+            },
             pipeline: PhysicsPipeline::new(),
             islands: IslandManager::new(),
             broad_phase: DefaultBroadPhase::default(),
@@ -226,7 +233,9 @@ pub fn joint_frames(joint: &Joint) -> (Isometry3<f64>, Isometry3<f64>) {
 pub fn generic_joint(joint: &Joint, gain: f64) -> GenericJoint {
     let (lf1, lf2) = joint_frames(joint);
     let locked = match joint.kind {
-        JointKind::Revolute => JointAxesMask::LIN_AXES | JointAxesMask::ANG_Y | JointAxesMask::ANG_Z,
+        JointKind::Revolute => {
+            JointAxesMask::LIN_AXES | JointAxesMask::ANG_Y | JointAxesMask::ANG_Z
+        }
         JointKind::Prismatic => {
             JointAxesMask::LIN_Y | JointAxesMask::LIN_Z | JointAxesMask::ANG_AXES
         }

@@ -3,7 +3,9 @@
 //! how the two engine formulations compare with each other and with the GJM; the joints are
 //! enforced by iterative impulses and can slip, so this is not the reference.
 
-use super::engine::{generic_joint, joint_frames, motor_axis, rigid_body, to_iso, to_na, EngineSpec, World};
+use super::engine::{
+    generic_joint, joint_frames, motor_axis, rigid_body, to_iso, to_na, EngineSpec, World,
+};
 use super::{Plant, PlantError};
 use crate::kinematics::Kinematics;
 use crate::model::{JointKind, System};
@@ -161,7 +163,9 @@ impl Plant for ImpulsePlant {
         for (j, &h) in self.joint_handles.iter().enumerate() {
             let axis = motor_axis(self.sys.joints[j].kind);
             if let Some(joint) = self.world.impulse_joints.get_mut(h, true) {
-                joint.data.set_motor_velocity(axis, qdot[j], self.spec.motor_gain);
+                joint
+                    .data
+                    .set_motor_velocity(axis, qdot[j], self.spec.motor_gain);
             }
         }
         Ok(())
@@ -174,7 +178,10 @@ impl Plant for ImpulsePlant {
         self.last_q = st.q.clone();
         let ok = st.q.iter().all(|x| x.is_finite())
             && st.root.translation.vector.iter().all(|x| x.is_finite())
-            && self.body_twists().iter().all(|t| t.to_vector().iter().all(|x| x.is_finite()));
+            && self
+                .body_twists()
+                .iter()
+                .all(|t| t.to_vector().iter().all(|x| x.is_finite()));
         if ok {
             Ok(())
         } else {
@@ -211,6 +218,10 @@ impl Plant for ImpulsePlant {
 
     fn object_twist(&self) -> Twist {
         self.body_twists()[0]
+    }
+
+    fn joint_slip(&self) -> f64 {
+        self.anchor_gap()
     }
 
     fn momentum(&self) -> Momentum {

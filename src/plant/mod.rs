@@ -69,6 +69,11 @@ pub trait Plant {
     fn object_twist(&self) -> Twist;
     /// Total momentum now (linear, and angular about the world origin).
     fn momentum(&self) -> Momentum;
+    /// How far the joints are from holding [m]: the largest distance between the two bodies'
+    /// copies of a joint anchor. Zero for plants whose joints hold by construction.
+    fn joint_slip(&self) -> f64 {
+        0.0
+    }
     /// The response to a rate `rate` on joint `joint` alone, held for `dt` from rest at the
     /// current configuration, computed on a copy (the plant itself is untouched). `None` for a
     /// plant that cannot be copied.

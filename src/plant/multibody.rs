@@ -11,7 +11,9 @@
 //! * link `linvel()/angvel()` lag: twists are read as body Jacobian times generalized velocity,
 //!   joint rates from each link's joint velocity.
 
-use super::engine::{coord_index, generic_joint, motor_axis, rigid_body, to_iso, EngineSpec, World};
+use super::engine::{
+    coord_index, generic_joint, motor_axis, rigid_body, to_iso, EngineSpec, World,
+};
 use super::{Plant, PlantError};
 use crate::kinematics::{forward_kinematics, Kinematics};
 use crate::model::System;
@@ -68,7 +70,8 @@ impl MultibodyPlant {
         }
         world.apply_mass_properties();
         let link_of = |h: RigidBodyHandle| world.multibody_joints.rigid_body_link(h).copied();
-        let root = link_of(handles[0]).ok_or_else(|| fail("the object is not in a multibody".into()))?;
+        let root =
+            link_of(handles[0]).ok_or_else(|| fail("the object is not in a multibody".into()))?;
         let index = root.multibody;
         let mut links = Vec::with_capacity(handles.len());
         for &h in &handles {
@@ -85,7 +88,11 @@ impl MultibodyPlant {
         // The hidden damping: an external torque on a system that must conserve momentum.
         mb.damping_mut().fill(0.0);
         let dofs: Vec<usize> = (0..sys.dof())
-            .map(|j| mb.link(links[sys.joints[j].child]).map(|l| l.assembly_id()).unwrap_or(0))
+            .map(|j| {
+                mb.link(links[sys.joints[j].child])
+                    .map(|l| l.assembly_id())
+                    .unwrap_or(0)
+            })
             .collect();
         let mut plant = Self {
             sys: sys.clone(),
@@ -122,6 +129,12 @@ impl MultibodyPlant {
         self.mb().damping().clone()
     }
 
+    /// Overwrites the damping of every degree of freedom. Only for showing the trap: rapier's
+    /// default is 0.1 on every angular degree of freedom, the free root's included.
+    pub fn set_damping(&mut self, value: f64) {
+        self.mb_mut().damping_mut().fill(value);
+    }
+
     /// Number of degrees of freedom of the multibody (6 for the free root plus the joints).
     pub fn ndofs(&self) -> usize {
         self.mb().ndofs()
@@ -129,7 +142,9 @@ impl MultibodyPlant {
 
     /// Mass, centre of mass (body frame) and inertia (body frame) of each body as the engine
     /// has them.
-    pub fn engine_mass_properties(&self) -> Vec<(f64, nalgebra::Vector3<f64>, nalgebra::Matrix3<f64>)> {
+    pub fn engine_mass_properties(
+        &self,
+    ) -> Vec<(f64, nalgebra::Vector3<f64>, nalgebra::Matrix3<f64>)> {
         self.handles
             .iter()
             .map(|&h| super::engine::engine_mass_properties(&self.world.bodies[h]))
@@ -139,7 +154,12 @@ impl MultibodyPlant {
     /// Moves the system to `state` (root pose and joint coordinates) with forward kinematics.
     pub fn set_configuration(&mut self, state: &State) -> Result<(), PlantError> {
         let root: Pose = state.root.into();
-        let ci: Vec<usize> = self.sys.joints.iter().map(|j| coord_index(j.kind)).collect();
+        let ci: Vec<usize> = self
+            .sys
+            .joints
+            .iter()
+            .map(|j| coord_index(j.kind))
+            .collect();
         let links = self.links.clone();
         let dofs = self.dofs.clone();
         let children: Vec<usize> = self.sys.joints.iter().map(|j| j.child).collect();
@@ -155,7 +175,10 @@ impl MultibodyPlant {
             .expect("multibody exists");
         let mut disp = vec![0.0; mb.ndofs()];
         for j in 0..children.len() {
-            let now = mb.link(links[children[j]]).map(|l| l.joint().coords()[ci[j]]).unwrap_or(0.0);
+            let now = mb
+                .link(links[children[j]])
+                .map(|l| l.joint().coords()[ci[j]])
+                .unwrap_or(0.0);
             disp[dofs[j]] = state.q[j] - now;
         }
         mb.apply_displacements(&disp);

@@ -1,1 +1,376 @@
-//! Engine agreement tests.
+//! The rapier models against the model they were built from and against the GJM.
+//!
+//! * The engine's mass properties equal the model's (1e-12 relative).
+//! * rapier's traps: the hidden damping on every multibody degree of freedom is zeroed (and
+//!   would otherwise cost percents of the angular momentum); velocities set through the
+//!   generalized velocity are what the engine reports; gravity is zero.
+//! * Agreement at the shipped R-O-R settings (128 substeps of T/128): the GJM prediction error,
+//!   the engine's momentum drift and the probed Jacobian, each bound justified by the
+//!   convergence study (rapier's integrator is first order in the substep: the figures halve
+//!   with each doubling, see `convergence_is_first_order_and_extrapolates_to_agreement`).
+//! * Closed-loop engine runs reach the task like the analytic ones.
+
+use crate::support::{preset, spatial};
+use freefloat::compare::{agreement_figures, convergence, gjm_prediction, Stats};
+use freefloat::gjm::{base_map_from_kin, GjmWorkspace};
+use freefloat::harness::{run, run_analytic, Drive, Trajectory};
+use freefloat::kinematics::forward_kinematics;
+use freefloat::plant::{impulse::ImpulsePlant, multibody::MultibodyPlant, Plant};
+use freefloat::report::{plant_figures, Figures};
+use freefloat::scenario::Scenario;
+use freefloat::state::Twist;
+use nalgebra::DVector;
+use std::sync::OnceLock;
+
+/// The shipped R-O-R scenario run closed loop on the analytic plant and the multibody, with
+/// probes at the start, middle and end; shared by the tests that read it (one 5 s run).
+fn ror_multibody() -> &'static (Scenario, Vec<Trajectory>) {
+    static RUN: OnceLock<(Scenario, Vec<Trajectory>)> = OnceLock::new();
+    RUN.get_or_init(|| {
+        let sc = preset("ror", &[]);
+        let n = sc.samples();
+        let mut a = freefloat::plant::analytic::AnalyticPlant::new(
+            &sc.system,
+            &sc.initial,
+            sc.analytic.substeps,
+        );
+        let mut m = MultibodyPlant::new(&sc.system, &sc.initial, &sc.engine).unwrap();
+        let mut plants: Vec<&mut dyn Plant> = vec![&mut a, &mut m];
+        let t = run(
+            &sc,
+            &mut plants,
+            &Drive::ClosedLoop,
+            &[0, n / 2, n],
+            |_, _| Ok(()),
+        )
+        .unwrap();
+        (sc, t)
+    })
+}
+
+fn figures(sc: &Scenario, reference: &Trajectory, t: &Trajectory) -> Figures {
+    let mut f = plant_figures(&sc.system, t);
+    f.0.extend(agreement_figures(&sc.system, reference, t).0);
+    f
+}
+
+fn value(f: &Figures, name: &str) -> f64 {
+    f.get(name).unwrap_or_else(|| panic!("figure {name}")).value
+}
+
+#[test]
+fn engine_mass_properties_equal_the_model() {
+    for sc in [preset("ror", &[]), spatial()] {
+        let mb = MultibodyPlant::new(&sc.system, &sc.initial, &sc.engine).unwrap();
+        let imp = ImpulsePlant::new(&sc.system, &sc.initial, &sc.engine).unwrap();
+        for (label, props) in [
+            ("multibody", mb.engine_mass_properties()),
+            ("impulse", imp.engine_mass_properties()),
+        ] {
+            let mut worst: f64 = 0.0;
+            for (b, (m, com, inertia)) in sc.system.bodies.iter().zip(props) {
+                worst = worst
+                    .max((m - b.mass).abs() / b.mass)
+                    .max((com - b.com).norm() / b.com.norm().max(1.0))
+                    .max((inertia - b.inertia).abs().max() / b.inertia.abs().max());
+            }
+            println!(
+                "{} {label}: largest relative mass-property difference {worst:.2e} (bound 1e-12)",
+                sc.name
+            );
+            // A diagonal tensor passes through exactly; a full one through an eigen-decomposition
+            // and back, which costs a few ulps.
+            assert!(
+                worst < 1e-12,
+                "{} {label}: mass properties differ by {worst:.3e}",
+                sc.name
+            );
+        }
+    }
+}
+
+#[test]
+fn hidden_damping_is_zeroed_and_would_break_momentum_conservation() {
+    // rapier gives every multibody degree of freedom a damping of 0.1, the free root's angular
+    // ones included. On the joints it is internal (the motors absorb it); on the root it is a
+    // torque -0.1 w0 from outside, which changes the total angular momentum by -0.1 times the
+    // object's rotation: for the paper's 30 deg, 0.0524 kg m^2/s, 1.2e-4 of the R-O-R angular
+    // momentum scale and ten times the drift target, whatever the substep.
+    let sc = preset("ror", &["engine.substeps=32"]);
+    let mb = MultibodyPlant::new(&sc.system, &sc.initial, &sc.engine).unwrap();
+    assert_eq!(
+        mb.ndofs(),
+        6 + sc.system.dof(),
+        "the object must be a free 6-dof root"
+    );
+    assert!(
+        mb.damping().iter().all(|&d| d == 0.0),
+        "damping left: {:?}",
+        mb.damping()
+    );
+    let reference = run_analytic(&sc).unwrap();
+    let drive = Drive::Replay(reference.applied_rates());
+    let final_l = |damping: Option<f64>| {
+        let mut p = MultibodyPlant::new(&sc.system, &sc.initial, &sc.engine).unwrap();
+        if let Some(d) = damping {
+            p.set_damping(d);
+        }
+        let mut plants: Vec<&mut dyn Plant> = vec![&mut p];
+        let t = run(&sc, &mut plants, &drive, &[], |_, _| Ok(()))
+            .unwrap()
+            .remove(0);
+        let s = &t.samples[t.samples.len() - 2];
+        let scale = value(&plant_figures(&sc.system, &t), "angular_momentum_scale");
+        (s.readings.as_ref().unwrap().momentum.angular, scale)
+    };
+    let (clean, scale) = final_l(None);
+    let (damped, _) = final_l(Some(0.1));
+    let turned = 30f64.to_radians();
+    let predicted = -0.1 * turned;
+    let change = (damped - clean).z;
+    println!(
+        "final L_z: {:.3e} zeroed, {:.3e} with rapier's default damping; change {change:.4e}, \
+         predicted -0.1 x 30 deg = {predicted:.4e} kg m^2/s ({:.1e} of the scale {scale:.1})",
+        clean.z,
+        damped.z,
+        predicted.abs() / scale
+    );
+    assert!(
+        (change - predicted).abs() < 0.05 * predicted.abs(),
+        "damping changed L by {change:.4e}, not {predicted:.4e}"
+    );
+    // The zeroed run's own residual is the first-order integrator drift (1/5 of the damping's
+    // effect at 32 substeps, 1/20 at the shipped 128) and falls with the substep; the damping's
+    // does not.
+    assert!(
+        clean.norm() < 0.5 * predicted.abs(),
+        "with damping zeroed the drift {:.3e} must be below",
+        clean.norm()
+    );
+}
+
+#[test]
+fn generalized_velocity_sets_the_velocities_the_engine_reports() {
+    let sc = preset("ror", &[]);
+    let sys = &sc.system;
+    let mut mb = MultibodyPlant::new(sys, &sc.initial, &sc.engine).unwrap();
+    let qdot = DVector::from_fn(sys.dof(), |j, _| {
+        0.05 * (j as f64 + 1.0) * if j % 2 == 0 { 1.0 } else { -1.0 }
+    });
+    let mut ws = GjmWorkspace::new(sys);
+    forward_kinematics(sys, &sc.initial, &mut ws.kin);
+    let tw = base_map_from_kin(sys, &mut ws).unwrap() * &qdot;
+    // The object's centre of mass is its frame origin: the root's velocity is v0 itself.
+    let root = Twist::from_slice(tw.as_slice());
+    mb.set_velocity(&root, &qdot);
+    let got = mb.object_twist();
+    let e_twist = (got.to_vector() - root.to_vector()).norm();
+    let e_rates = (mb.joint_rates() - &qdot).amax();
+    let m = mb.momentum();
+    println!(
+        "read back: twist {e_twist:.2e}, rates {e_rates:.2e}; |P| {:.2e}, |L| {:.2e}",
+        m.linear.norm(),
+        m.angular.norm()
+    );
+    assert!(
+        e_twist < 1e-14 && e_rates < 1e-15,
+        "velocities not read back: {e_twist:.2e}, {e_rates:.2e}"
+    );
+    // With the GJM's object twist the engine's own body velocities carry zero momentum.
+    assert!(
+        m.linear.norm() < 1e-11 && m.angular.norm() < 1e-10,
+        "momentum {:?}",
+        m
+    );
+}
+
+#[test]
+fn gravity_is_zero_and_a_system_at_rest_stays_at_rest() {
+    let sc = preset("ror", &["engine.substeps=4"]);
+    for mut p in [
+        Box::new(MultibodyPlant::new(&sc.system, &sc.initial, &sc.engine).unwrap())
+            as Box<dyn Plant>,
+        Box::new(ImpulsePlant::new(&sc.system, &sc.initial, &sc.engine).unwrap()),
+    ] {
+        let zero = DVector::zeros(sc.system.dof());
+        for _ in 0..100 {
+            p.apply(&zero).unwrap();
+            p.advance(0.01).unwrap();
+        }
+        let s = p.state();
+        let dp = (s.root.translation.vector - sc.initial.root.translation.vector).norm();
+        let dq = (&s.q - &sc.initial.q).amax();
+        println!(
+            "{}: after 1 s at rest, object moved {dp:.2e} m, joints {dq:.2e} rad",
+            p.name()
+        );
+        assert!(
+            dp < 1e-12 && dq < 1e-10,
+            "{}: moved {dp:.2e} m / {dq:.2e} rad at rest",
+            p.name()
+        );
+    }
+}
+
+#[test]
+fn gjm_prediction_error_meets_its_target_on_ror() {
+    let (sc, t) = ror_multibody();
+    let g = Stats::of(&gjm_prediction(&sc.system, &t[1]).relative);
+    println!(
+        "R-O-R multibody, 128 substeps: GJM prediction error median {:.2e}, p95 {:.2e}, max {:.2e}",
+        g.median, g.p95, g.max
+    );
+    // Target of the issue: median <= 1e-5. The convergence study measures 4.7e-6 at 16 substeps,
+    // halving with each doubling: ~6e-7 at 128. The maximum is the hold phase, where the
+    // residual is the momentum the engine accumulated while moving (twist ~1e-4 of its peak).
+    assert!(
+        g.median <= 1e-5,
+        "median GJM prediction error {:.3e} > 1e-5",
+        g.median
+    );
+    assert!(
+        g.max <= 1e-4,
+        "largest GJM prediction error {:.3e} > 1e-4",
+        g.max
+    );
+}
+
+#[test]
+fn engine_momentum_stays_near_zero_on_ror() {
+    let (sc, t) = ror_multibody();
+    let f = plant_figures(&sc.system, &t[1]);
+    let (p, l) = (
+        value(&f, "relative_linear_momentum_drift"),
+        value(&f, "relative_angular_momentum_drift"),
+    );
+    println!("R-O-R multibody momentum drift: linear {p:.2e}, angular {l:.2e} of their scales (bound 1e-5)");
+    // First order in the substep (4.7e-5 of the scale at 16 substeps, see the convergence study):
+    // 128 substeps bring it to ~6e-6; the bound is the issue's target.
+    assert!(
+        p <= 1e-5 && l <= 1e-5,
+        "momentum drift {p:.3e} / {l:.3e} > 1e-5"
+    );
+}
+
+#[test]
+fn probed_jacobian_matches_the_gjm() {
+    let (sc, t) = ror_multibody();
+    let errs = freefloat::compare::probe_errors(&sc.system, &t[1]);
+    assert_eq!(
+        errs.len(),
+        3 * sc.system.dof(),
+        "one probe per joint at three instants"
+    );
+    let worst = errs.iter().map(|e| e.2).fold(0.0, f64::max);
+    println!(
+        "probed Jacobian: largest column error {worst:.2e} over {} probes",
+        errs.len()
+    );
+    // A unit rate from rest within one sample is the harshest motion the engine sees here: the
+    // error is the same first-order substep effect, ~5e-4 at 16 substeps, 6e-5 at 128.
+    assert!(
+        worst < 2e-4,
+        "probed Jacobian differs from J* by {worst:.3e}"
+    );
+}
+
+#[test]
+fn closed_loop_engine_reaches_the_task_like_the_analytic_plant() {
+    let (sc, t) = ror_multibody();
+    let f = figures(sc, &t[0], &t[1]);
+    let fin = value(&f, "final_attitude_error");
+    let pos = value(&f, "max_position_error");
+    let div = value(&f, "final_divergence_attitude");
+    println!("R-O-R multibody closed loop: final attitude error {fin:.2e} deg, max position error {pos:.2e} m, final divergence from analytic {div:.2e} deg");
+    assert!(
+        fin < 0.01 && pos < 1e-3,
+        "engine run misses the task: {fin:.3e} deg, {pos:.3e} m"
+    );
+    assert!(
+        div < 1e-3,
+        "engine and analytic closed loops diverge by {div:.3e} deg"
+    );
+}
+
+#[test]
+fn convergence_is_first_order_and_extrapolates_to_agreement() {
+    let sc = preset("ror", &[]);
+    let study = convergence(&sc, "multibody", &[1, 2, 4, 8, 16]).unwrap();
+    let finest = study.levels.last().unwrap();
+    println!(
+        "order {:.3} (pairwise {:?}); extrapolated {:.2e} deg vs finest {:.2e} deg",
+        study.order,
+        study.pairwise_orders,
+        study.extrapolated_attitude_deg,
+        finest.final_attitude_deg
+    );
+    assert!(
+        (study.order - 1.0).abs() < 0.1,
+        "fitted order {:.3} is not 1",
+        study.order
+    );
+    for w in study.levels.windows(2) {
+        assert!(
+            w[1].final_attitude_deg < w[0].final_attitude_deg,
+            "divergence did not fall with the substep"
+        );
+    }
+    // What is left at h = 0 is model mismatch: it must be tiny against the finest run.
+    assert!(
+        study.extrapolated_attitude_deg < 0.05 * finest.final_attitude_deg,
+        "extrapolated residual {:.3e} deg is not small against {:.3e}",
+        study.extrapolated_attitude_deg,
+        finest.final_attitude_deg
+    );
+}
+
+#[test]
+fn impulse_formulation_conserves_momentum_but_tracks_worse() {
+    // The same system as rigid bodies with impulse joints, same settings. It passes the
+    // momentum and GJM-prediction checks (maximal coordinates keep momentum to round-off), and
+    // at 128 substeps x 8 PGS iterations its anchors hold to ~1e-10 m; but the joints are
+    // enforced by iterated impulses, so the motors track ~100x worse than the multibody's and
+    // the probed Jacobian misses by ~1.5e-3 (the multibody's bound is 2e-4): shown beside the
+    // multibody, not as the reference.
+    let sc = preset("ror", &[]);
+    let reference = run_analytic(&sc).unwrap();
+    let mut p = ImpulsePlant::new(&sc.system, &sc.initial, &sc.engine).unwrap();
+    let n = sc.samples();
+    let t = {
+        let mut plants: Vec<&mut dyn Plant> = vec![&mut p];
+        run(
+            &sc,
+            &mut plants,
+            &Drive::ClosedLoop,
+            &[0, n / 2, n],
+            |_, _| Ok(()),
+        )
+        .unwrap()
+        .remove(0)
+    };
+    let f = figures(&sc, &reference, &t);
+    let gap = value(&f, "max_joint_slip");
+    let (g, l, pr, mt, fin) = (
+        value(&f, "gjm_prediction_error_median"),
+        value(&f, "relative_angular_momentum_drift"),
+        value(&f, "probed_jacobian_error_max"),
+        value(&f, "motor_tracking_median"),
+        value(&f, "final_attitude_error"),
+    );
+    println!(
+        "R-O-R impulse: GJM median {g:.2e}, angular drift {l:.2e}, probed Jacobian {pr:.2e}, \
+         motor tracking median {mt:.2e} rad/s, largest anchor gap {gap:.2e} m, final attitude error {fin:.2e} deg"
+    );
+    assert!(
+        g <= 1e-5 && l <= 1e-5,
+        "impulse: GJM {g:.3e}, drift {l:.3e}"
+    );
+    assert!(fin < 0.01, "impulse misses the task: {fin:.3e} deg");
+    // How far it falls short, pinned so a change shows: probe error and motor tracking.
+    assert!(
+        pr > 2e-4 && pr < 5e-3,
+        "impulse probed-Jacobian error {pr:.3e} left its documented band"
+    );
+    assert!(mt < 1e-5, "impulse motor tracking {mt:.3e} rad/s");
+    assert!(gap < 1e-8, "impulse anchors drifted {gap:.3e} m apart");
+}
