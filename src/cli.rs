@@ -5,6 +5,7 @@ use clap::{Parser, Subcommand};
 use freefloat::compare::agreement_figures;
 use freefloat::gjm::{gjm, GjmWorkspace, InterestPoint, ROW_NAMES};
 use freefloat::harness::{Drive, Trajectory};
+use freefloat::log::{LogMeta, McapLog};
 use freefloat::model::JointKind;
 use freefloat::plant::analytic::AnalyticPlant;
 use freefloat::plant::impulse::ImpulsePlant;
@@ -15,6 +16,7 @@ use freefloat::scenario::{self, Scenario};
 use nalgebra::DVector;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
+use std::sync::atomic::{AtomicBool, Ordering};
 
 /// Which plants run beside the analytic one.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
@@ -52,6 +54,21 @@ struct RunArgs {
     /// Do not write the SVG plots.
     #[arg(long)]
     no_plots: bool,
+    /// Where to write the MCAP log; default `<out>/<scenario>.mcap`.
+    #[arg(long)]
+    log: Option<PathBuf>,
+    /// Do not write the MCAP log.
+    #[arg(long, conflicts_with = "log")]
+    no_log: bool,
+}
+
+#[derive(clap::Args)]
+struct InspectArgs {
+    /// The MCAP log.
+    log: PathBuf,
+    /// Dump a state channel (e.g. `/multibody/state`) as CSV to standard output instead.
+    #[arg(long, value_name = "CHANNEL")]
+    csv: Option<String>,
 }
 
 #[derive(clap::Args)]
@@ -89,6 +106,9 @@ enum Command {
     /// Convergence study: the engine replaying the analytic joint rates at 1, 2, 4, 8, 16
     /// substeps; fitted order and extrapolation to a zero substep.
     Converge(ConvergeArgs),
+    /// Summarise an MCAP log: channels, schemas, counts, time span, metadata, the attached
+    /// report's headline figures; or dump a state channel as CSV.
+    Inspect(InspectArgs),
     /// Print the Generalized Jacobian Matrix J* (Eq. 5 / 7) at the initial pose or at given
     /// joint angles.
     Jacobian {
@@ -114,6 +134,7 @@ pub fn main() -> ExitCode {
     let result = match cli.command {
         Command::Run(args) => run(args),
         Command::Converge(args) => converge(args),
+        Command::Inspect(args) => inspect(args),
         Command::Jacobian {
             scenario,
             angles,
@@ -242,6 +263,7 @@ fn run(args: RunArgs) -> Result<ExitCode> {
     }
     let probe_at = [0, n / 2, n];
     let started = std::time::Instant::now();
+    let interrupted = interrupt_flag();
     let trajs = if args.replay {
         // The analytic run first, closed loop; then its rates into the engines, open loop.
         let reference = run_harness(
@@ -250,6 +272,7 @@ fn run(args: RunArgs) -> Result<ExitCode> {
             &Drive::ClosedLoop,
             &probe_at,
             &bar,
+            interrupted,
         )?;
         let drive = Drive::Replay(reference[0].applied_rates());
         let mut all = reference;
@@ -259,13 +282,27 @@ fn run(args: RunArgs) -> Result<ExitCode> {
                 .iter_mut()
                 .map(|e| e.as_mut() as &mut dyn Plant)
                 .collect();
-            all.extend(run_harness(&sc, plants, &drive, &probe_at, &bar)?);
+            all.extend(run_harness(
+                &sc,
+                plants,
+                &drive,
+                &probe_at,
+                &bar,
+                interrupted,
+            )?);
         }
         all
     } else {
         let mut plants: Vec<&mut dyn Plant> = vec![&mut analytic];
         plants.extend(engines.iter_mut().map(|e| e.as_mut() as &mut dyn Plant));
-        run_harness(&sc, plants, &Drive::ClosedLoop, &probe_at, &bar)?
+        run_harness(
+            &sc,
+            plants,
+            &Drive::ClosedLoop,
+            &probe_at,
+            &bar,
+            interrupted,
+        )?
     };
     let wall = started.elapsed().as_secs_f64();
     bar.finish_and_clear();
@@ -306,11 +343,34 @@ fn run(args: RunArgs) -> Result<ExitCode> {
     std::fs::create_dir_all(&args.out)
         .with_context(|| format!("creating {}", args.out.display()))?;
     let json_path = args.out.join(format!("{}.report.json", sc.name));
-    write_atomically(
-        &json_path,
-        serde_json::to_string_pretty(&report.to_json())?.as_bytes(),
-    )?;
+    let report_text = serde_json::to_string_pretty(&report.to_json())?;
+    write_atomically(&json_path, report_text.as_bytes())?;
     println!("\nreport: {}", json_path.display());
+    if !args.no_log {
+        let path = args
+            .log
+            .clone()
+            .unwrap_or_else(|| args.out.join(format!("{}.mcap", sc.name)));
+        let started = std::time::Instant::now();
+        let written = write_log(
+            &path,
+            &sc,
+            &trajs,
+            &report.settings,
+            &report_text,
+            interrupted,
+        )?;
+        let cost = started.elapsed().as_secs_f64();
+        println!(
+            "log:    {} ({:.1} MB, written in {:.2} s after a {:.2} s run)",
+            written.display(),
+            std::fs::metadata(&written)
+                .map(|m| m.len() as f64 / 1e6)
+                .unwrap_or(0.0),
+            cost,
+            wall
+        );
+    }
     if !args.no_plots {
         let files = write_plots(&args.out, &sc.name, &trajs).map_err(anyhow::Error::msg)?;
         for f in files {
@@ -336,12 +396,89 @@ fn run_harness(
     drive: &Drive,
     probe_at: &[usize],
     bar: &indicatif::ProgressBar,
+    interrupted: &AtomicBool,
 ) -> Result<Vec<Trajectory>> {
     freefloat::harness::run(sc, &mut plants, drive, probe_at, |_, _| {
         bar.inc(1);
-        Ok(())
+        if interrupted.load(Ordering::SeqCst) {
+            Err("interrupted (Ctrl-C)".into())
+        } else {
+            Ok(())
+        }
     })
     .with_context(|| format!("running scenario '{}'", sc.name))
+}
+
+/// A flag set by Ctrl-C, so a run stops between samples and leaves no half-written log.
+fn interrupt_flag() -> &'static AtomicBool {
+    static FLAG: AtomicBool = AtomicBool::new(false);
+    static INSTALLED: std::sync::Once = std::sync::Once::new();
+    INSTALLED.call_once(|| {
+        // Without a handler Ctrl-C still ends the process; the run just cannot clean up.
+        let _ = ctrlc::set_handler(|| FLAG.store(true, Ordering::SeqCst));
+    });
+    &FLAG
+}
+
+/// The git revision of the source tree this binary was built from, if git can tell.
+fn git_revision() -> String {
+    std::process::Command::new("git")
+        .args(["rev-parse", "--short=12", "HEAD"])
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .ok()
+        .filter(|o| o.status.success())
+        .and_then(|o| String::from_utf8(o.stdout).ok())
+        .map(|s| s.trim().to_string())
+        .unwrap_or_else(|| "unknown".into())
+}
+
+/// Writes the MCAP log of `trajs` (one source per plant, the analytic first) to `path`.
+fn write_log(
+    path: &Path,
+    sc: &Scenario,
+    trajs: &[Trajectory],
+    settings: &serde_json::Value,
+    report_json: &str,
+    interrupted: &AtomicBool,
+) -> Result<PathBuf> {
+    if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+    }
+    let meta = LogMeta {
+        scenario: sc.name.clone(),
+        scenario_toml: sc.source.clone(),
+        version: env!("CARGO_PKG_VERSION").to_string(),
+        git_revision: git_revision(),
+        settings: settings.clone(),
+    };
+    let sources: Vec<&str> = trajs.iter().map(|t| t.plant.as_str()).collect();
+    let mut log = McapLog::create(path, &sc.system, &sources, &meta)?;
+    let n = trajs.iter().map(|t| t.samples.len()).min().unwrap_or(0);
+    for k in 0..n {
+        if interrupted.load(Ordering::SeqCst) {
+            bail!(
+                "interrupted (Ctrl-C) while writing {}: no log written",
+                path.display()
+            );
+        }
+        let samples: Vec<&freefloat::harness::Sample> =
+            trajs.iter().map(|t| &t.samples[k]).collect();
+        log.log_step(k, samples[0].t, &samples)?;
+    }
+    Ok(log.finish(report_json)?)
+}
+
+fn inspect(args: InspectArgs) -> Result<ExitCode> {
+    match args.csv {
+        Some(topic) => {
+            let stdout = std::io::stdout();
+            let mut out = std::io::BufWriter::new(stdout.lock());
+            freefloat::log::dump_csv(&args.log, &topic, &mut out)?;
+        }
+        None => print!("{}", freefloat::log::inspect(&args.log)?),
+    }
+    Ok(ExitCode::SUCCESS)
 }
 
 fn converge(args: ConvergeArgs) -> Result<ExitCode> {

@@ -24,6 +24,7 @@ pub mod error;
 pub mod gjm;
 pub mod harness;
 pub mod kinematics;
+pub mod log;
 pub mod model;
 pub mod momentum;
 pub mod plant;

@@ -1,1 +1,417 @@
-//! MCAP log round trip (written by the log module's author).
+//! MCAP logs: what is written reads back exactly, a failed run leaves nothing behind, and the
+//! same run gives the same bytes.
+//!
+//! Set `FREEFLOAT_KEEP_LOG=/some/file.mcap` to keep a copy of the round-trip log (for the
+//! Python check `validation/read_mcap.py` and the viewer layout).
+
+use crate::support::preset;
+use foxglove::messages::{FrameTransforms, SceneUpdate};
+use freefloat::harness::{run, Drive, RunError, Trajectory};
+use freefloat::log::{
+    self, LogMeta, McapLog, METRICS_SCHEMA, METRICS_TOPIC, REPORT_ATTACHMENT, SCENARIO_ATTACHMENT,
+    STATE_SCHEMA,
+};
+use freefloat::model::Shape;
+use freefloat::plant::analytic::AnalyticPlant;
+use freefloat::plant::multibody::MultibodyPlant;
+use freefloat::plant::Plant;
+use freefloat::report::{plant_figures, settings_json, Report};
+use freefloat::scenario::Scenario;
+use nalgebra::{Point3, Vector3};
+use prost::Message as _;
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+/// A 50-sample run (0.5 s at T = 10 ms) with a cheap engine.
+fn short() -> Scenario {
+    preset(
+        "ro",
+        &["task.duration=0.5", "task.hold=0.0", "engine.substeps=4"],
+    )
+}
+
+/// A fresh, empty folder of its own under the system's temp dir.
+fn scratch(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("freefloat-logs-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).expect("create scratch folder");
+    dir
+}
+
+fn entries(dir: &Path) -> Vec<String> {
+    let mut v: Vec<String> = std::fs::read_dir(dir)
+        .expect("read scratch folder")
+        .map(|e| e.expect("entry").file_name().to_string_lossy().into_owned())
+        .collect();
+    v.sort();
+    v
+}
+
+fn meta(sc: &Scenario) -> LogMeta {
+    LogMeta {
+        scenario: sc.name.clone(),
+        scenario_toml: sc.source.clone(),
+        version: env!("CARGO_PKG_VERSION").to_string(),
+        git_revision: "test-revision".to_string(),
+        settings: settings_json(sc),
+    }
+}
+
+fn report_json(sc: &Scenario, trajs: &[Trajectory]) -> String {
+    Report {
+        scenario: sc.name.clone(),
+        settings: settings_json(sc),
+        plants: trajs
+            .iter()
+            .map(|t| (t.plant.clone(), plant_figures(&sc.system, t)))
+            .collect(),
+        comparison: Default::default(),
+    }
+    .to_json()
+    .to_string()
+}
+
+/// Runs analytic + multibody closed-loop, logging every sample; the observer fails at sample
+/// `fail_at` if given. Returns the run's result and the (unfinished) log.
+fn logged_run(
+    sc: &Scenario,
+    path: &Path,
+    fail_at: Option<usize>,
+) -> (Result<Vec<Trajectory>, RunError>, McapLog) {
+    let mut analytic = AnalyticPlant::new(&sc.system, &sc.initial, sc.analytic.substeps);
+    let mut multibody =
+        MultibodyPlant::new(&sc.system, &sc.initial, &sc.engine).expect("multibody plant builds");
+    let mut log = McapLog::create(path, &sc.system, &["analytic", "multibody"], &meta(sc))
+        .expect("log created");
+    let period = sc.controller.period;
+    let result = {
+        let mut plants: Vec<&mut dyn Plant> = vec![&mut analytic, &mut multibody];
+        run(sc, &mut plants, &Drive::ClosedLoop, &[], |k, samples| {
+            if Some(k) == fail_at {
+                return Err("simulated failure".into());
+            }
+            log.log_step(k, k as f64 * period, samples)
+                .map_err(|e| e.to_string())
+        })
+    };
+    (result, log)
+}
+
+fn t_ns(k: usize, period: f64) -> u64 {
+    (k as f64 * period * 1e9).round() as u64
+}
+
+#[test]
+fn round_trip_reads_back_exactly() {
+    let sc = short();
+    let dir = scratch("roundtrip");
+    let path = dir.join("run.mcap");
+    let (result, log) = logged_run(&sc, &path, None);
+    let trajs = result.expect("run completes");
+    let report = report_json(&sc, &trajs);
+    let written = log.finish(&report).expect("log finishes");
+    assert_eq!(written, path);
+    assert_eq!(
+        entries(&dir),
+        vec!["run.mcap".to_string()],
+        "only the log remains"
+    );
+    if let Ok(keep) = std::env::var("FREEFLOAT_KEEP_LOG") {
+        std::fs::copy(&path, &keep).expect("keep a copy of the log");
+    }
+
+    let n = trajs[0].samples.len();
+    let period = sc.controller.period;
+    println!("{n} samples, T = {period} s");
+    assert_eq!(n, sc.samples() + 1);
+
+    let buf = std::fs::read(&path).expect("read log");
+    let summary = mcap::Summary::read(&buf)
+        .expect("summary readable")
+        .expect("complete file has a summary");
+    let stats = summary.stats.as_ref().expect("statistics");
+    let expected: BTreeMap<&str, &str> = [
+        ("/analytic/tf", "foxglove.FrameTransforms"),
+        ("/analytic/scene", "foxglove.SceneUpdate"),
+        ("/analytic/state", STATE_SCHEMA),
+        ("/multibody/tf", "foxglove.FrameTransforms"),
+        ("/multibody/scene", "foxglove.SceneUpdate"),
+        ("/multibody/state", STATE_SCHEMA),
+        (METRICS_TOPIC, METRICS_SCHEMA),
+    ]
+    .into_iter()
+    .collect();
+    let mut found = std::collections::BTreeSet::new();
+    for c in summary.channels.values() {
+        let schema = c.schema.as_ref().expect("every channel has a schema");
+        let want = expected
+            .get(c.topic.as_str())
+            .unwrap_or_else(|| panic!("unexpected topic {}", c.topic));
+        assert_eq!(schema.name, *want, "schema of {}", c.topic);
+        assert_eq!(
+            schema.encoding, "protobuf",
+            "schema encoding of {}",
+            c.topic
+        );
+        assert_eq!(
+            c.message_encoding, "protobuf",
+            "message encoding of {}",
+            c.topic
+        );
+        let count = stats.channel_message_counts[&c.id];
+        println!("  {:<18} {:<32} {count} messages", c.topic, schema.name);
+        assert_eq!(count as usize, n, "one message per sample on {}", c.topic);
+        found.insert(c.topic.clone());
+    }
+    assert_eq!(found.len(), expected.len(), "all channels present");
+
+    // Every message: log time = k T in ns, strictly increasing per topic; poses exact.
+    let mut per_topic: BTreeMap<String, usize> = BTreeMap::new();
+    let mut worst_pose: f64 = 0.0;
+    let mut worst_scene: f64 = 0.0;
+    for m in mcap::MessageStream::new(&buf).expect("message stream") {
+        let m = m.expect("message");
+        let k = per_topic.entry(m.channel.topic.clone()).or_default();
+        assert_eq!(
+            m.log_time,
+            t_ns(*k, period),
+            "log time of {} #{k}",
+            m.channel.topic
+        );
+        assert_eq!(m.publish_time, m.log_time);
+        let source = match m.channel.topic.as_str() {
+            "/analytic/state" | "/analytic/tf" => Some(0),
+            "/multibody/state" | "/multibody/tf" => Some(1),
+            _ => None,
+        };
+        if m.channel.topic == "/analytic/scene" {
+            let su = SceneUpdate::decode(&m.data[..]).expect("scene decodes");
+            let s = &trajs[0].samples[*k];
+            let obj = &sc.system.bodies[0];
+            let Shape::Box { center, size } = obj.shape;
+            let ids: Vec<&str> = su.entities.iter().map(|e| e.id.as_str()).collect();
+            assert_eq!(ids, ["analytic", "desired"]);
+            let cube = &su.entities[0].cubes[0];
+            let want = s.state.root * Point3::from(center);
+            let ghost = &su.entities[1].cubes[0];
+            let want_ghost = s.desired.position + s.desired.attitude * (center - obj.com);
+            for (c, w) in [(cube, want.coords), (ghost, want_ghost)] {
+                let p = c.pose.unwrap().position.unwrap();
+                let sz = c.size.unwrap();
+                assert_eq!([sz.x, sz.y, sz.z], [size.x, size.y, size.z]);
+                worst_scene = worst_scene.max((Vector3::new(p.x, p.y, p.z) - w).amax());
+            }
+            let q = ghost.pose.unwrap().orientation.unwrap();
+            let qd = &s.desired.attitude.coords;
+            worst_scene = worst_scene.max(
+                (q.x - qd[0])
+                    .abs()
+                    .max((q.y - qd[1]).abs())
+                    .max((q.z - qd[2]).abs())
+                    .max((q.w - qd[3]).abs()),
+            );
+        }
+        if let Some(i) = source {
+            let s = &trajs[i].samples[*k];
+            let (p, q) = if m.channel.topic.ends_with("/state") {
+                let st = log::decode_state(&m.data).expect("state decodes");
+                assert_eq!(st.t, s.t);
+                assert_eq!(st.joint_angles.as_slice(), s.state.q.as_slice());
+                assert_eq!(st.tracking_error.as_slice(), s.error.as_slice());
+                (st.object_position, st.object_orientation)
+            } else {
+                let ft = FrameTransforms::decode(&m.data[..]).expect("tf decodes");
+                assert_eq!(ft.transforms.len(), sc.system.bodies.len());
+                let tf = &ft.transforms[0];
+                assert_eq!(tf.parent_frame_id, "world");
+                assert_eq!(
+                    tf.child_frame_id,
+                    format!("{}/{}", trajs[i].plant, sc.system.bodies[0].name)
+                );
+                assert_eq!(tf.timestamp.expect("stamped").total_nanos(), m.log_time);
+                let (t, r) = (tf.translation.unwrap(), tf.rotation.unwrap());
+                ([t.x, t.y, t.z], [r.x, r.y, r.z, r.w])
+            };
+            let root = &s.state.root;
+            let c = &root.rotation.coords;
+            let want = [
+                root.translation.x,
+                root.translation.y,
+                root.translation.z,
+                c[0],
+                c[1],
+                c[2],
+                c[3],
+            ];
+            for (a, b) in p.iter().chain(&q).zip(&want) {
+                worst_pose = worst_pose.max((a - b).abs());
+            }
+        }
+        *k += 1;
+    }
+    println!("largest decoded-vs-trajectory pose difference {worst_pose:e} (bound 1e-12)");
+    assert!(worst_pose <= 1e-12);
+    // The ghost is composed through the actual task frame and back: a few roundings.
+    println!(
+        "largest scene box (body, desired ghost) pose difference {worst_scene:e} (bound 1e-12)"
+    );
+    assert!(worst_scene <= 1e-12);
+    assert!(per_topic.values().all(|&c| c == n));
+
+    // Metadata and attachments.
+    assert_eq!(summary.metadata_indexes.len(), 1);
+    let md = mcap::read::metadata(&buf, &summary.metadata_indexes[0]).expect("metadata");
+    assert_eq!(md.name, "freefloat");
+    assert_eq!(md.metadata["scenario"], sc.name);
+    assert_eq!(md.metadata["version"], env!("CARGO_PKG_VERSION"));
+    assert_eq!(md.metadata["git_revision"], "test-revision");
+    assert_eq!(md.metadata["sources"], "analytic,multibody");
+    let settings: serde_json::Value =
+        serde_json::from_str(&md.metadata["settings"]).expect("settings are JSON");
+    assert_eq!(settings, settings_json(&sc));
+    let mut attachments = BTreeMap::new();
+    for ai in &summary.attachment_indexes {
+        let a = mcap::read::attachment(&buf, ai).expect("attachment");
+        attachments.insert(a.name.clone(), (a.media_type.clone(), a.data.to_vec()));
+    }
+    assert_eq!(attachments.len(), 2);
+    let (mt, toml) = &attachments[SCENARIO_ATTACHMENT];
+    assert_eq!(
+        (mt.as_str(), toml.as_slice()),
+        ("application/toml", sc.source.as_bytes())
+    );
+    let (mt, json) = &attachments[REPORT_ATTACHMENT];
+    assert_eq!(
+        (mt.as_str(), json.as_slice()),
+        ("application/json", report.as_bytes())
+    );
+
+    // inspect and dump_csv on the same file.
+    let ins = log::inspect(&path).expect("inspect");
+    println!("{ins}");
+    assert!(ins.has_summary);
+    assert_eq!(ins.channels.len(), 7);
+    assert!(ins.channels.iter().all(|c| c.message_count as usize == n));
+    let (t0, t1) = ins.time_span.expect("messages");
+    assert_eq!((t0, t1), (0.0, t_ns(n - 1, period) as f64 * 1e-9));
+    assert_eq!(
+        ins.attachments
+            .iter()
+            .map(|a| a.name.as_str())
+            .collect::<Vec<_>>(),
+        vec![SCENARIO_ATTACHMENT, REPORT_ATTACHMENT]
+    );
+    assert!(ins
+        .headlines
+        .iter()
+        .any(|h| h.plant == "multibody" && h.figure.contains("momentum_drift")));
+    let mut csv = Vec::new();
+    let rows = log::dump_csv(&path, "/multibody/state", &mut csv).expect("csv");
+    assert_eq!(rows, n);
+    let csv = String::from_utf8(csv).expect("utf-8");
+    let mut lines = csv.lines();
+    let header = lines.next().expect("header");
+    assert!(header.starts_with("t,x,y,z,qx,qy,qz,qw,q0,"), "{header}");
+    assert!(header.ends_with(",sigma_min"), "{header}");
+    let cols = header.split(',').count();
+    assert!(lines.all(|l| l.split(',').count() == cols));
+    assert_eq!(csv.lines().count(), n + 1);
+    let err = log::dump_csv(&path, "/multibody/tf", &mut Vec::new())
+        .expect_err("tf is not a state topic")
+        .to_string();
+    println!("non-state topic: {err}");
+    assert!(err.contains("/multibody/tf") && err.contains("foxglove.FrameTransforms"));
+    let err = log::dump_csv(&path, "/nope/state", &mut Vec::new())
+        .expect_err("absent topic")
+        .to_string();
+    assert!(
+        err.contains("/nope/state") && err.contains("/analytic/state"),
+        "{err}"
+    );
+
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn failed_run_leaves_nothing_behind() {
+    let sc = short();
+
+    // The observer stops the run mid-way; the caller drops the log.
+    let dir = scratch("failed");
+    let path = dir.join("run.mcap");
+    let (result, log) = logged_run(&sc, &path, Some(20));
+    assert!(
+        matches!(result, Err(RunError::Stopped { k: 20, .. })),
+        "{result:?}"
+    );
+    assert!(
+        log.temp_path().exists(),
+        "the temporary file exists while writing"
+    );
+    assert!(log.temp_path().starts_with(&dir));
+    assert!(!path.exists());
+    drop(log);
+    assert_eq!(
+        entries(&dir),
+        Vec::<String>::new(),
+        "no log, no temporary file"
+    );
+
+    // A complete run whose log is never finished (e.g. the report failed).
+    let (result, log) = logged_run(&sc, &path, None);
+    result.expect("run completes");
+    drop(log);
+    assert_eq!(
+        entries(&dir),
+        Vec::<String>::new(),
+        "no log, no temporary file"
+    );
+
+    // finish fails at the rename (the final path is a non-empty directory): the error names
+    // the path and the temporary file is removed.
+    std::fs::create_dir_all(path.join("occupied")).unwrap();
+    let (result, log) = logged_run(&sc, &path, None);
+    result.expect("run completes");
+    let err = log
+        .finish("{}")
+        .expect_err("rename onto a directory fails")
+        .to_string();
+    println!("finish onto a directory: {err}");
+    assert!(err.contains(&path.display().to_string()));
+    assert_eq!(entries(&dir), vec!["run.mcap".to_string()]);
+    assert!(path.is_dir(), "the occupying directory is untouched");
+
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn same_run_same_payloads() {
+    let sc = short();
+    let dir = scratch("determinism");
+    let mut payloads = Vec::new();
+    for name in ["a.mcap", "b.mcap"] {
+        let path = dir.join(name);
+        let (result, log) = logged_run(&sc, &path, None);
+        let trajs = result.expect("run completes");
+        log.finish(&report_json(&sc, &trajs)).expect("finish");
+        let buf = std::fs::read(&path).unwrap();
+        let msgs: Vec<(String, u64, Vec<u8>)> = mcap::MessageStream::new(&buf)
+            .unwrap()
+            .map(|m| {
+                let m = m.unwrap();
+                (m.channel.topic.clone(), m.log_time, m.data.to_vec())
+            })
+            .collect();
+        payloads.push(msgs);
+    }
+    println!(
+        "{} messages, {} payload bytes per run",
+        payloads[0].len(),
+        payloads[0].iter().map(|m| m.2.len()).sum::<usize>()
+    );
+    assert_eq!(payloads[0].len(), payloads[1].len());
+    for (i, (a, b)) in payloads[0].iter().zip(&payloads[1]).enumerate() {
+        assert!(a == b, "message {i} differs: {} @ {} ns", a.0, a.1);
+    }
+    std::fs::remove_dir_all(&dir).ok();
+}

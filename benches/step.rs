@@ -1,0 +1,81 @@
+//! Per-sample cost of each plant and of the whole side-by-side step on the paper's R-O-R
+//! scenario (T = 0.01 s): `cargo bench --bench step`. The README's cost table comes from here.
+//!
+//! Record (2-core machine of this project, rapier3d-f64 0.36.1, release):
+//! see the README's results section for the last measured table.
+
+use criterion::{criterion_group, criterion_main, Criterion};
+use freefloat::control::Controller;
+use freefloat::plant::{
+    analytic::AnalyticPlant, impulse::ImpulsePlant, multibody::MultibodyPlant, Plant,
+};
+use freefloat::scenario;
+use nalgebra::DVector;
+use std::hint::black_box;
+
+fn rates(n: usize) -> DVector<f64> {
+    DVector::from_fn(n, |j, _| 0.05 * (j as f64 + 1.0).sin())
+}
+
+fn bench_plants(c: &mut Criterion) {
+    let sc = scenario::load("ror", &[]).expect("preset");
+    let u = rates(sc.system.dof());
+    let t = sc.controller.period;
+    let mut g = c.benchmark_group("ror_sample");
+    g.sample_size(20);
+    let mut a = AnalyticPlant::new(&sc.system, &sc.initial, sc.analytic.substeps);
+    g.bench_function("analytic_4_rk4", |b| {
+        b.iter(|| {
+            a.apply(&u).unwrap();
+            a.advance(t).unwrap();
+        })
+    });
+    for sub in [16usize, 128] {
+        let mut spec = sc.engine;
+        spec.substeps = sub;
+        let mut m = MultibodyPlant::new(&sc.system, &sc.initial, &spec).unwrap();
+        g.bench_function(format!("multibody_{sub}_substeps"), |b| {
+            b.iter(|| {
+                m.apply(&u).unwrap();
+                m.advance(t).unwrap();
+            })
+        });
+        let mut i = ImpulsePlant::new(&sc.system, &sc.initial, &spec).unwrap();
+        g.bench_function(format!("impulse_{sub}_substeps"), |b| {
+            b.iter(|| {
+                i.apply(&u).unwrap();
+                i.advance(t).unwrap();
+            })
+        });
+    }
+    let mut ctrl = Controller::new(&sc, &sc.initial);
+    let state = sc.initial.clone();
+    g.bench_function("controller_both_robots", |b| {
+        b.iter(|| black_box(ctrl.step(10, &state).unwrap()))
+    });
+    // The harness's whole sample: controller + plant + readings, for the analytic and the
+    // multibody side by side at the shipped settings.
+    let mut pa = AnalyticPlant::new(&sc.system, &sc.initial, sc.analytic.substeps);
+    let mut pm = MultibodyPlant::new(&sc.system, &sc.initial, &sc.engine).unwrap();
+    let mut ca = Controller::new(&sc, &sc.initial);
+    let mut cm = Controller::new(&sc, &sc.initial);
+    let mut k = 0;
+    g.bench_function("side_by_side_sample", |b| {
+        b.iter(|| {
+            for (p, c) in [
+                (&mut pa as &mut dyn Plant, &mut ca),
+                (&mut pm as &mut dyn Plant, &mut cm),
+            ] {
+                let out = c.step(k, &p.state()).unwrap();
+                p.apply(&out.applied).unwrap();
+                p.advance(t).unwrap();
+                black_box((p.joint_rates(), p.object_twist(), p.momentum()));
+            }
+            k += 1;
+        })
+    });
+    g.finish();
+}
+
+criterion_group!(benches, bench_plants);
+criterion_main!(benches);
