@@ -1,8 +1,10 @@
 //! Per-sample cost of each plant and of the whole side-by-side step on the paper's R-O-R
 //! scenario (T = 0.01 s): `cargo bench --bench step`. The README's cost table comes from here.
 //!
-//! Record (2-core machine of this project, rapier3d-f64 0.36.1, release):
-//! see the README's results section for the last measured table.
+//! Record (2-core machine of this project, rapier3d-f64 0.36.1, 2026-12-13):
+//! analytic_4_rk4 49.3 us; multibody 16 substeps 364 us, 128 substeps 2.90 ms;
+//! impulse 16 substeps 170 us, 128 substeps 1.32 ms; controller 12.8 us;
+//! side_by_side_sample 2.99 ms.
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use freefloat::control::Controller;
