@@ -2,16 +2,12 @@
 
 use anyhow::{bail, Context, Result};
 use clap::{Parser, Subcommand};
-use freefloat::compare::agreement_figures;
 use freefloat::gjm::{gjm, GjmWorkspace, InterestPoint, ROW_NAMES};
-use freefloat::harness::{Drive, Trajectory};
+use freefloat::harness::Trajectory;
+use freefloat::job::{run_job, Engines};
 use freefloat::log::{LogMeta, McapLog};
 use freefloat::model::JointKind;
-use freefloat::plant::analytic::AnalyticPlant;
-use freefloat::plant::impulse::ImpulsePlant;
-use freefloat::plant::multibody::MultibodyPlant;
-use freefloat::plant::Plant;
-use freefloat::report::{plant_figures, settings_json, write_plots, Report};
+use freefloat::report::write_plots;
 use freefloat::scenario::{self, Scenario};
 use nalgebra::DVector;
 use std::path::{Path, PathBuf};
@@ -72,6 +68,18 @@ struct InspectArgs {
 }
 
 #[derive(clap::Args)]
+struct CheckArgs {
+    /// Scenario files or preset names; default: every file in validation/scenarios.
+    scenarios: Vec<String>,
+    /// Folder of the baselines (`<scenario name>.json`).
+    #[arg(long, default_value = "validation/baselines")]
+    baselines: PathBuf,
+    /// The tolerances file.
+    #[arg(long, default_value = "validation/tolerances.toml")]
+    tolerances: PathBuf,
+}
+
+#[derive(clap::Args)]
 struct ConvergeArgs {
     /// Scenario file or preset name; default: the paper's R-O-R system.
     scenario: Option<String>,
@@ -109,6 +117,11 @@ enum Command {
     /// Summarise an MCAP log: channels, schemas, counts, time span, metadata, the attached
     /// report's headline figures; or dump a state channel as CSV.
     Inspect(InspectArgs),
+    /// Rerun scenarios and compare their headline figures against the baselines; exit 0 when
+    /// all hold, 3 when a figure regressed or changed, 4 when one only improved (bless it).
+    Check(CheckArgs),
+    /// Rerun a scenario and rewrite its baseline after a deliberate change; prints the diff.
+    Bless(CheckArgs),
     /// Print the Generalized Jacobian Matrix J* (Eq. 5 / 7) at the initial pose or at given
     /// joint angles.
     Jacobian {
@@ -135,6 +148,8 @@ pub fn main() -> ExitCode {
         Command::Run(args) => run(args),
         Command::Converge(args) => converge(args),
         Command::Inspect(args) => inspect(args),
+        Command::Check(args) => check(args, false),
+        Command::Bless(args) => check(args, true),
         Command::Jacobian {
             scenario,
             angles,
@@ -238,90 +253,33 @@ fn run(args: RunArgs) -> Result<ExitCode> {
     let sc = load(spec, &set)?;
     let n = sc.samples();
     let bar = progress(
-        n,
+        if args.replay && args.engine != EngineChoice::None {
+            2 * n + 1
+        } else {
+            n
+        },
         &format!(
             "{} ({})",
             sc.name,
             if args.replay { "replay" } else { "closed loop" }
         ),
     );
-    let mut analytic = AnalyticPlant::new(&sc.system, &sc.initial, sc.analytic.substeps);
-    let mut engines: Vec<Box<dyn Plant>> = Vec::new();
-    if matches!(args.engine, EngineChoice::Multibody | EngineChoice::All) {
-        engines.push(Box::new(MultibodyPlant::new(
-            &sc.system,
-            &sc.initial,
-            &sc.engine,
-        )?));
-    }
-    if matches!(args.engine, EngineChoice::Impulse | EngineChoice::All) {
-        engines.push(Box::new(ImpulsePlant::new(
-            &sc.system,
-            &sc.initial,
-            &sc.engine,
-        )?));
-    }
-    let probe_at = [0, n / 2, n];
-    let started = std::time::Instant::now();
+    let engines = Engines {
+        multibody: matches!(args.engine, EngineChoice::Multibody | EngineChoice::All),
+        impulse: matches!(args.engine, EngineChoice::Impulse | EngineChoice::All),
+    };
     let interrupted = interrupt_flag();
-    let trajs = if args.replay {
-        // The analytic run first, closed loop; then its rates into the engines, open loop.
-        let reference = run_harness(
-            &sc,
-            vec![&mut analytic],
-            &Drive::ClosedLoop,
-            &probe_at,
-            &bar,
-            interrupted,
-        )?;
-        let drive = Drive::Replay(reference[0].applied_rates());
-        let mut all = reference;
-        if !engines.is_empty() {
-            bar.set_position(0);
-            let plants = engines
-                .iter_mut()
-                .map(|e| e.as_mut() as &mut dyn Plant)
-                .collect();
-            all.extend(run_harness(
-                &sc,
-                plants,
-                &drive,
-                &probe_at,
-                &bar,
-                interrupted,
-            )?);
+    let job = run_job(&sc, engines, args.replay, |_, _| {
+        bar.inc(1);
+        if interrupted.load(Ordering::SeqCst) {
+            Err("interrupted (Ctrl-C)".into())
+        } else {
+            Ok(())
         }
-        all
-    } else {
-        let mut plants: Vec<&mut dyn Plant> = vec![&mut analytic];
-        plants.extend(engines.iter_mut().map(|e| e.as_mut() as &mut dyn Plant));
-        run_harness(
-            &sc,
-            plants,
-            &Drive::ClosedLoop,
-            &probe_at,
-            &bar,
-            interrupted,
-        )?
-    };
-    let wall = started.elapsed().as_secs_f64();
+    });
     bar.finish_and_clear();
-    let mut plants = Vec::new();
-    for t in &trajs {
-        let mut f = plant_figures(&sc.system, t);
-        f.0.extend(agreement_figures(&sc.system, &trajs[0], t).0);
-        plants.push((t.plant.clone(), f));
-    }
-    let mut settings = settings_json(&sc);
-    settings["mode"] = serde_json::json!(if args.replay { "replay" } else { "closed_loop" });
-    settings["engine"] = serde_json::to_value(sc.engine)?;
-    settings["probe_samples"] = serde_json::json!(probe_at);
-    let report = Report {
-        scenario: sc.name.clone(),
-        settings,
-        plants,
-        comparison: Default::default(),
-    };
+    let job = job.with_context(|| format!("running scenario '{}'", sc.name))?;
+    let (trajs, report, wall) = (&job.trajectories, &job.report, job.wall_time);
     println!(
         "scenario '{}' ({}): {} samples of {} s, {}, computation delay {} sample(s), communication delay {:?} sample(s)",
         sc.name,
@@ -332,7 +290,7 @@ fn run(args: RunArgs) -> Result<ExitCode> {
         sc.controller.computation_delay,
         sc.communication_delays
     );
-    if !engines.is_empty() {
+    if engines.multibody || engines.impulse {
         println!(
             "engine: {} substeps per sample, {} PGS iterations, motor gain {:e}; wall time {:.2} s",
             sc.engine.substeps, sc.engine.pgs_iterations, sc.engine.motor_gain, wall
@@ -355,7 +313,7 @@ fn run(args: RunArgs) -> Result<ExitCode> {
         let written = write_log(
             &path,
             &sc,
-            &trajs,
+            trajs,
             &report.settings,
             &report_text,
             interrupted,
@@ -372,7 +330,7 @@ fn run(args: RunArgs) -> Result<ExitCode> {
         );
     }
     if !args.no_plots {
-        let files = write_plots(&args.out, &sc.name, &trajs).map_err(anyhow::Error::msg)?;
+        let files = write_plots(&args.out, &sc.name, trajs).map_err(anyhow::Error::msg)?;
         for f in files {
             println!("plot:   {}", f.display());
         }
@@ -388,25 +346,6 @@ fn progress(n: usize, what: &str) -> indicatif::ProgressBar {
     );
     bar.set_message(what.to_string());
     bar
-}
-
-fn run_harness(
-    sc: &Scenario,
-    mut plants: Vec<&mut dyn Plant>,
-    drive: &Drive,
-    probe_at: &[usize],
-    bar: &indicatif::ProgressBar,
-    interrupted: &AtomicBool,
-) -> Result<Vec<Trajectory>> {
-    freefloat::harness::run(sc, &mut plants, drive, probe_at, |_, _| {
-        bar.inc(1);
-        if interrupted.load(Ordering::SeqCst) {
-            Err("interrupted (Ctrl-C)".into())
-        } else {
-            Ok(())
-        }
-    })
-    .with_context(|| format!("running scenario '{}'", sc.name))
 }
 
 /// A flag set by Ctrl-C, so a run stops between samples and leaves no half-written log.
@@ -551,4 +490,109 @@ fn write_atomically(path: &Path, bytes: &[u8]) -> Result<()> {
     std::fs::write(&tmp, bytes).with_context(|| format!("writing {}", tmp.display()))?;
     std::fs::rename(&tmp, path).with_context(|| format!("renaming to {}", path.display()))?;
     Ok(())
+}
+
+/// Exit code of a check in which a figure regressed, changed or went missing.
+const EXIT_REGRESSED: u8 = 3;
+/// Exit code of a check in which nothing regressed but a figure improved beyond its band.
+const EXIT_IMPROVED: u8 = 4;
+
+fn shipped_scenarios() -> Result<Vec<String>> {
+    let dir = Path::new("validation/scenarios");
+    let mut out: Vec<String> = std::fs::read_dir(dir)
+        .with_context(|| format!("listing {}", dir.display()))?
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.extension().is_some_and(|x| x == "toml"))
+        .map(|p| p.display().to_string())
+        .collect();
+    out.sort();
+    Ok(out)
+}
+
+fn check(args: CheckArgs, bless: bool) -> Result<ExitCode> {
+    use freefloat::baseline::{self, Baseline, Outcome, Tolerances};
+    let tolerances = Tolerances::from_file(&args.tolerances).map_err(anyhow::Error::msg)?;
+    let specs = if args.scenarios.is_empty() {
+        shipped_scenarios()?
+    } else {
+        args.scenarios.clone()
+    };
+    if bless && specs.len() != 1 && args.scenarios.is_empty() {
+        bail!("bless one scenario at a time: name it");
+    }
+    let mut worst = Outcome::Holds;
+    for spec in &specs {
+        let sc = load(spec, &[])?;
+        let job = run_job(&sc, Engines::ALL, false, |_, _| Ok(()))
+            .with_context(|| format!("running scenario '{}'", sc.name))?;
+        let path = args.baselines.join(format!("{}.json", sc.name));
+        let stored: Option<Baseline> = match std::fs::read_to_string(&path) {
+            Ok(text) => Some(
+                serde_json::from_str(&text)
+                    .with_context(|| format!("{}: not a baseline", path.display()))?,
+            ),
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => None,
+            Err(e) => return Err(e).with_context(|| format!("reading {}", path.display())),
+        };
+        if bless {
+            let fresh = baseline::baseline_of(&job.report, &tolerances);
+            match &stored {
+                Some(old) => {
+                    let rows = baseline::check(old, &job.report, &tolerances);
+                    let moved: Vec<_> = rows
+                        .into_iter()
+                        .filter(|r| r.baseline.to_bits() != r.now.to_bits())
+                        .collect();
+                    println!(
+                        "{}: {} figure(s) differ from the old baseline",
+                        sc.name,
+                        moved.len()
+                    );
+                    if !moved.is_empty() {
+                        print!("{}", baseline::table(&moved));
+                    }
+                }
+                None => println!("{}: new baseline, {} plants", sc.name, fresh.plants.len()),
+            }
+            std::fs::create_dir_all(&args.baselines)?;
+            write_atomically(
+                &path,
+                (serde_json::to_string_pretty(&fresh)? + "\n").as_bytes(),
+            )?;
+            println!("wrote {}", path.display());
+            continue;
+        }
+        let Some(stored) = stored else {
+            bail!(
+                "{}: no baseline for scenario '{}' (run `freefloat bless {spec}`)",
+                path.display(),
+                sc.name
+            );
+        };
+        let rows = baseline::check(&stored, &job.report, &tolerances);
+        let outcome = baseline::outcome(&rows);
+        println!(
+            "{} ({}) against {}: {}",
+            sc.name,
+            spec,
+            path.display(),
+            match outcome {
+                Outcome::Holds => "every figure holds",
+                Outcome::Regressed => "REGRESSED",
+                Outcome::Improved => "improved beyond tolerance: bless the baseline",
+            }
+        );
+        print!("{}", baseline::table(&rows));
+        println!();
+        worst = match (worst, outcome) {
+            (Outcome::Regressed, _) | (_, Outcome::Regressed) => Outcome::Regressed,
+            (Outcome::Improved, _) | (_, Outcome::Improved) => Outcome::Improved,
+            _ => Outcome::Holds,
+        };
+    }
+    Ok(match worst {
+        Outcome::Holds => ExitCode::SUCCESS,
+        Outcome::Regressed => ExitCode::from(EXIT_REGRESSED),
+        Outcome::Improved => ExitCode::from(EXIT_IMPROVED),
+    })
 }

@@ -18,11 +18,13 @@
 //! * [`control`], [`plant`], [`harness`], [`report`]: the RMRC controller, the plants it drives
 //!   behind one [`plant::Plant`] trait, the loop that steps them, and what is reported.
 
+pub mod baseline;
 pub mod compare;
 pub mod control;
 pub mod error;
 pub mod gjm;
 pub mod harness;
+pub mod job;
 pub mod kinematics;
 pub mod log;
 pub mod model;

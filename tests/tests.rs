@@ -21,6 +21,14 @@ mod tracking;
 #[path = "suite/engine.rs"]
 mod engine;
 
+/// Random robots: seeded property tests of the identities and of engine agreement.
+#[path = "suite/random.rs"]
+mod random;
+
+/// Every shipped scenario against its baseline.
+#[path = "suite/regression.rs"]
+mod regression;
+
 /// MCAP logs: round trip, safe writing, determinism.
 #[path = "suite/logs.rs"]
 mod logs;

@@ -80,3 +80,62 @@ fn bad_scenario_exits_non_zero_naming_file_field_and_rule() {
     assert_eq!(missing.status.code(), Some(1));
     std::fs::remove_dir_all(&dir).ok();
 }
+
+#[test]
+fn check_fails_on_a_one_percent_mass_change_and_passes_when_restored() {
+    let dir = std::env::temp_dir().join(format!("freefloat-check-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("ror.toml");
+    let original = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/validation/scenarios/ror.toml"
+    ))
+    .unwrap();
+    // Robot 1's link 2: 100 kg -> 101 kg.
+    let marker = "name = \"robot1/link2\"";
+    let at = original.find(marker).unwrap();
+    let (head, tail) = original.split_at(at);
+    let changed = format!("{head}{}", tail.replacen("mass = 100.0", "mass = 101.0", 1));
+    assert_ne!(changed, original);
+    std::fs::write(&path, &changed).unwrap();
+    let out = freefloat(&["check", path.to_str().unwrap()]);
+    let text = String::from_utf8_lossy(&out.stdout);
+    println!("{text}");
+    assert_eq!(
+        out.status.code(),
+        Some(3),
+        "a changed model must fail the check with exit 3:\n{text}\n{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(
+        text.contains("REGRESSED")
+            && text.contains("figure")
+            && text.contains("baseline")
+            && text.contains("allowed")
+    );
+    assert!(
+        text.contains("min_singular_value") && text.contains("CHANGED"),
+        "the model fingerprint must flag the change:\n{text}"
+    );
+    std::fs::write(&path, &original).unwrap();
+    let out = freefloat(&["check", path.to_str().unwrap()]);
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "restored model must pass:\n{}",
+        String::from_utf8_lossy(&out.stdout)
+    );
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn check_without_a_baseline_is_an_error_not_a_regression() {
+    let out = freefloat(&[
+        "check",
+        "validation/scenarios/ro.toml",
+        "--baselines",
+        "/nonexistent-freefloat-baselines",
+    ]);
+    assert_eq!(out.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("no baseline"));
+}

@@ -127,3 +127,82 @@ pub fn spatial() -> Scenario {
     Scenario::from_toml(SPATIAL_TOML, std::path::Path::new("<spatial>"), &[])
         .expect("spatial test scenario loads")
 }
+
+/// A random physically valid system as scenario TOML: `chains[r]` links for robot r, placements,
+/// axes, masses and inertias (rotated boxes, so the triangle inequality holds and products of
+/// inertia are non-zero) drawn from `rng`. The text is what a failing property test prints, so
+/// the case can be rerun with `freefloat jacobian` or `freefloat run`.
+pub fn random_scenario_toml(rng: &mut Rng, chains: &[usize]) -> String {
+    use nalgebra::{Matrix3, UnitQuaternion};
+    let mut s = String::from("name = \"random\"\n");
+    let inertia = |rng: &mut Rng, m: f64, a: f64, b: f64, c: f64| -> String {
+        let d = Matrix3::from_diagonal(&Vector3::new(
+            m / 12.0 * (b * b + c * c),
+            m / 12.0 * (a * a + c * c),
+            m / 12.0 * (a * a + b * b),
+        ));
+        let r = UnitQuaternion::from_scaled_axis(rng.vector3(3.0))
+            .to_rotation_matrix()
+            .into_inner();
+        let i = r * d * r.transpose();
+        format!(
+            "{{ ixx = {:e}, iyy = {:e}, izz = {:e}, ixy = {:e}, ixz = {:e}, iyz = {:e} }}",
+            i[(0, 0)],
+            i[(1, 1)],
+            i[(2, 2)],
+            i[(0, 1)],
+            i[(0, 2)],
+            i[(1, 2)]
+        )
+    };
+    let v3 = |v: Vector3<f64>| format!("[{:e}, {:e}, {:e}]", v.x, v.y, v.z);
+    let (om, oa, ob, oc) = (
+        rng.range(200.0, 2000.0),
+        rng.range(0.5, 2.5),
+        rng.range(0.5, 2.0),
+        rng.range(0.5, 2.0),
+    );
+    s += &format!(
+        "[object]\nmass = {om:e}\ninertia = {}\ncom = {}\nsize = [{oa:e}, {ob:e}, {oc:e}]\nrpy_deg = {}\n",
+        inertia(rng, om, oa, ob, oc),
+        v3(rng.vector3(0.1)),
+        v3(rng.vector3(180.0))
+    );
+    for (r, &n) in chains.iter().enumerate() {
+        s += &format!("\n[[robot]]\nname = \"r{r}\"\n");
+        for l in 0..n {
+            let prismatic = rng.uniform() < 0.2;
+            let (m, a, b, c) = if l + 1 == n {
+                (
+                    rng.range(100.0, 1500.0),
+                    rng.range(0.5, 2.0),
+                    rng.range(0.3, 1.0),
+                    rng.range(0.3, 1.0),
+                )
+            } else {
+                (
+                    rng.range(5.0, 150.0),
+                    rng.range(0.3, 1.5),
+                    rng.range(0.05, 0.3),
+                    rng.range(0.05, 0.3),
+                )
+            };
+            let mut axis = rng.vector3(1.0);
+            if axis.norm() < 0.2 {
+                axis = Vector3::z();
+            }
+            s += &format!(
+                "  [[robot.link]]\n  name = \"r{r}l{l}\"\n  joint = \"{}\"\n  position = {}\n  rpy_deg = {}\n  axis = {}\n  {}\n  mass = {m:e}\n  inertia = {}\n  com = {}\n  size = [{a:e}, {b:e}, {c:e}]\n",
+                if prismatic { "prismatic" } else { "revolute" },
+                v3(rng.vector3(1.2)),
+                v3(rng.vector3(180.0)),
+                v3(axis),
+                if prismatic { format!("offset = {:e}", rng.range(-0.2, 0.2)) } else { format!("angle_deg = {:e}", rng.range(-90.0, 90.0)) },
+                inertia(rng, m, a, b, c),
+                v3(Vector3::new(a / 2.0, 0.0, 0.0) + rng.vector3(0.05)),
+            );
+        }
+    }
+    s += "\n[task]\nplanar = false\n";
+    s
+}

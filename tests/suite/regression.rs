@@ -1,0 +1,57 @@
+//! Every shipped scenario against its baseline (`validation/baselines/<name>.json`), with the
+//! tolerances of `validation/tolerances.toml`: the gate after a modelling change.
+
+use freefloat::baseline::{check, outcome, table, Baseline, Outcome, Tolerances};
+use freefloat::job::{run_job, Engines};
+use freefloat::scenario::Scenario;
+use std::path::Path;
+
+fn regress(name: &str) {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let sc =
+        Scenario::from_file(&root.join(format!("validation/scenarios/{name}.toml")), &[]).unwrap();
+    let tol = Tolerances::from_file(&root.join("validation/tolerances.toml")).unwrap();
+    let text = std::fs::read_to_string(root.join(format!("validation/baselines/{name}.json")))
+        .unwrap_or_else(|e| panic!("no baseline for {name}: {e} (freefloat bless)"));
+    let baseline: Baseline = serde_json::from_str(&text).unwrap();
+    let job = run_job(&sc, Engines::ALL, false, |_, _| Ok(())).unwrap();
+    let rows = check(&baseline, &job.report, &tol);
+    let o = outcome(&rows);
+    println!("{name}: {o:?}\n{}", table(&rows));
+    assert_eq!(
+        o,
+        Outcome::Holds,
+        "{name} moved against its baseline:\n{}",
+        table(&rows)
+    );
+}
+
+#[test]
+fn ro() {
+    regress("ro");
+}
+
+#[test]
+fn ror() {
+    regress("ror");
+}
+
+#[test]
+fn rorr() {
+    regress("rorr");
+}
+
+#[test]
+fn spatial() {
+    regress("spatial");
+}
+
+#[test]
+fn ee() {
+    regress("ee");
+}
+
+#[test]
+fn singular() {
+    regress("singular");
+}
