@@ -132,13 +132,7 @@ impl Plant for AnalyticPlant {
     }
 
     fn apply(&mut self, qdot: &DVector<f64>) -> Result<(), PlantError> {
-        if qdot.len() != self.sys.dof() {
-            return Err(PlantError::Size {
-                plant: "analytic".into(),
-                got: qdot.len(),
-                expected: self.sys.dof(),
-            });
-        }
+        super::check_rates("analytic", qdot, self.sys.dof())?;
         self.qdot.copy_from(qdot);
         Ok(())
     }

@@ -153,13 +153,7 @@ impl Plant for ImpulsePlant {
     }
 
     fn apply(&mut self, qdot: &DVector<f64>) -> Result<(), PlantError> {
-        if qdot.len() != self.sys.dof() {
-            return Err(PlantError::Size {
-                plant: "impulse".into(),
-                got: qdot.len(),
-                expected: self.sys.dof(),
-            });
-        }
+        super::check_rates("impulse", qdot, self.sys.dof())?;
         for (j, &h) in self.joint_handles.iter().enumerate() {
             let axis = motor_axis(self.sys.joints[j].kind);
             if let Some(joint) = self.world.impulse_joints.get_mut(h, true) {

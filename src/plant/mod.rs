@@ -33,6 +33,12 @@ pub enum PlantError {
         /// What failed.
         message: String,
     },
+    /// A joint-rate command with a NaN or infinite entry.
+    #[error("{plant}: joint-rate command is not finite")]
+    NotFiniteCommand {
+        /// The plant.
+        plant: String,
+    },
     /// A joint-rate vector of the wrong size.
     #[error("{plant}: joint-rate command has {got} entries, the system has {expected} joints")]
     Size {
@@ -80,6 +86,23 @@ pub trait Plant {
     fn probe(&self, _joint: usize, _rate: f64, _dt: f64) -> Option<Result<Probe, PlantError>> {
         None
     }
+}
+
+/// Checks that a joint-rate command has one entry per joint and every entry finite.
+pub(crate) fn check_rates(plant: &str, qdot: &DVector<f64>, dof: usize) -> Result<(), PlantError> {
+    if qdot.len() != dof {
+        return Err(PlantError::Size {
+            plant: plant.into(),
+            got: qdot.len(),
+            expected: dof,
+        });
+    }
+    if !qdot.iter().all(|x| x.is_finite()) {
+        return Err(PlantError::NotFiniteCommand {
+            plant: plant.into(),
+        });
+    }
+    Ok(())
 }
 
 /// A plant's response to a unit-rate probe of one joint (see [`Plant::probe`]).

@@ -252,13 +252,7 @@ impl Plant for MultibodyPlant {
     }
 
     fn apply(&mut self, qdot: &DVector<f64>) -> Result<(), PlantError> {
-        if qdot.len() != self.sys.dof() {
-            return Err(PlantError::Size {
-                plant: "multibody".into(),
-                got: qdot.len(),
-                expected: self.sys.dof(),
-            });
-        }
+        super::check_rates("multibody", qdot, self.sys.dof())?;
         let gain = self.spec.motor_gain;
         for j in 0..self.sys.dof() {
             let axis = motor_axis(self.sys.joints[j].kind);

@@ -374,3 +374,32 @@ fn impulse_formulation_conserves_momentum_but_tracks_worse() {
     assert!(mt < 1e-5, "impulse motor tracking {mt:.3e} rad/s");
     assert!(gap < 1e-8, "impulse anchors drifted {gap:.3e} m apart");
 }
+
+#[test]
+fn plants_reject_malformed_commands_instead_of_panicking() {
+    use freefloat::plant::{analytic::AnalyticPlant, PlantError};
+    let sc = preset("ro", &["engine.substeps=2"]);
+    let n = sc.system.dof();
+    let mut plants: Vec<Box<dyn Plant>> = vec![
+        Box::new(AnalyticPlant::new(&sc.system, &sc.initial, 1)),
+        Box::new(MultibodyPlant::new(&sc.system, &sc.initial, &sc.engine).unwrap()),
+        Box::new(ImpulsePlant::new(&sc.system, &sc.initial, &sc.engine).unwrap()),
+    ];
+    for p in plants.iter_mut() {
+        let short = p.apply(&DVector::zeros(n - 1));
+        assert!(
+            matches!(short, Err(PlantError::Size { got, expected, .. }) if got == n - 1 && expected == n),
+            "{}: {short:?}",
+            p.name()
+        );
+        let mut nan = DVector::zeros(n);
+        nan[1] = f64::NAN;
+        let bad = p.apply(&nan);
+        assert!(
+            matches!(bad, Err(PlantError::NotFiniteCommand { .. })),
+            "{}: {bad:?}",
+            p.name()
+        );
+        assert!(bad.unwrap_err().to_string().contains("not finite"));
+    }
+}
