@@ -434,7 +434,7 @@ fn converge(args: ConvergeArgs) -> Result<ExitCode> {
         sc.name, sc.controller.period
     );
     println!(
-        "{:>8} {:>10} {:>14} {:>14} {:>14} {:>12} {:>12} {:>10}",
+        "{:>8} {:>10} {:>14} {:>14} {:>14} {:>12} {:>12} {:>16} {:>10}",
         "substeps",
         "h [s]",
         "final dp [m]",
@@ -442,11 +442,12 @@ fn converge(args: ConvergeArgs) -> Result<ExitCode> {
         "max dth [deg]",
         "gjm median",
         "L drift",
+        "matched dth [deg]",
         "us/sample"
     );
     for l in &study.levels {
         println!(
-            "{:>8} {:>10.2e} {:>14.3e} {:>14.3e} {:>14.3e} {:>12.3e} {:>12.3e} {:>10.0}",
+            "{:>8} {:>10.2e} {:>14.3e} {:>14.3e} {:>14.3e} {:>12.3e} {:>12.3e} {:>16.3e} {:>10.0}",
             l.substeps,
             l.h,
             l.final_position,
@@ -454,6 +455,7 @@ fn converge(args: ConvergeArgs) -> Result<ExitCode> {
             l.max_attitude_deg,
             l.gjm_median,
             l.angular_momentum_drift,
+            l.matched_final_attitude_deg,
             l.cost_us_per_sample
         );
     }
@@ -466,6 +468,11 @@ fn converge(args: ConvergeArgs) -> Result<ExitCode> {
             .map(|o| format!("{o:.3}"))
             .collect::<Vec<_>>()
             .join(", ")
+    );
+    println!(
+        "matched dth: the engine against the analytic plant driven by the engine's own joint motion \
+         (motor tracking removed); its fitted order: {:.3}",
+        study.matched_order
     );
     if let Some(f) = study.levels.last() {
         println!(

@@ -209,6 +209,12 @@ pub struct Level {
     pub angular_momentum_drift: f64,
     /// Wall-clock cost per sample of the engine run [us] (indicative; see the benches).
     pub cost_us_per_sample: f64,
+    /// |final attitude difference| [deg] against an analytic run driven by the *engine's own*
+    /// joint motion (its per-sample mean rates, so the joint angles agree at every sample):
+    /// motor tracking removed, what is left is the object's motion alone.
+    pub matched_final_attitude_deg: f64,
+    /// |final position difference| [m] of the same comparison.
+    pub matched_final_position: f64,
 }
 
 /// A convergence study: the engine replaying the analytic run's joint rates open loop at
@@ -228,6 +234,9 @@ pub struct Convergence {
     pub extrapolated_position: f64,
     /// See `extrapolated_position`; attitude [deg].
     pub extrapolated_attitude_deg: f64,
+    /// Least-squares order of the matched attitude difference (engine against the analytic
+    /// plant driven by the engine's own joint motion) against h.
+    pub matched_order: f64,
 }
 
 /// Runs the convergence study of `engine` ("multibody" or "impulse") on `sc` at each substep
@@ -256,7 +265,30 @@ pub fn convergence(
         let d = final_difference(&sc.system, &reference, &traj);
         let div = divergence(&sc.system, &reference, &traj);
         let figs = crate::report::plant_figures(&sc.system, &traj);
+        // The analytic plant driven by the engine's own joint motion.
+        let engine_rates: Vec<nalgebra::DVector<f64>> = traj
+            .samples
+            .windows(2)
+            .map(|w| (&w[1].state.q - &w[0].state.q) / sc.controller.period)
+            .collect();
+        let mut matched = crate::plant::analytic::AnalyticPlant::new(
+            &sc.system,
+            &sc.initial,
+            sc.analytic.substeps,
+        );
+        let mut mp: Vec<&mut dyn Plant> = vec![&mut matched];
+        let matched = run(
+            sc,
+            &mut mp,
+            &Drive::Replay(engine_rates),
+            &[],
+            |_, _| Ok(()),
+        )?
+        .remove(0);
+        let dm = final_difference(&sc.system, &matched, &traj);
         levels.push(Level {
+            matched_final_attitude_deg: dm.fixed_rows::<3>(3).norm().to_degrees(),
+            matched_final_position: dm.fixed_rows::<3>(0).norm(),
             substeps: m,
             h: sc.controller.period / m as f64,
             final_difference: [d[0], d[1], d[2], d[3], d[4], d[5]],
@@ -292,7 +324,13 @@ pub fn convergence(
         ep = d0.fixed_rows::<3>(0).norm();
         ea = d0.fixed_rows::<3>(3).norm().to_degrees();
     }
+    let matched: Vec<f64> = levels
+        .iter()
+        .map(|l| l.matched_final_attitude_deg)
+        .collect();
+    let matched_order = fitted_order(&h, &matched);
     Ok(Convergence {
+        matched_order,
         engine: engine.to_string(),
         levels,
         order,
