@@ -127,7 +127,7 @@ enum Command {
     Jacobian {
         /// Scenario file, or a preset name (`ro`, `ror`).
         scenario: String,
-        /// Joint angles [deg] (prismatic joints: [m]), robot 1's joints from the object
+        /// Joint angles \[deg\] (prismatic joints: \[m\]), robot 1's joints from the object
         /// outwards, then robot 2's, ...
         /// e.g. `--angles=45,-90,45,-30,80,-50`.
         #[arg(long, value_delimiter = ',', allow_hyphen_values = true)]

@@ -7,7 +7,7 @@
 //! * **Probed Jacobian**: a unit rate on each joint alone for one sample from rest, on a copy
 //!   of the plant, against `J*` at the probe's end state times the joint rates the plant
 //!   actually reached.
-//! * **Divergence**: object position [m] and attitude [deg] of a plant against a reference run.
+//! * **Divergence**: object position \[m\] and attitude \[deg\] of a plant against a reference run.
 //! * **Motor tracking**: actual against applied joint rates.
 
 use crate::gjm::{base_map_from_kin, GjmWorkspace};
@@ -73,7 +73,7 @@ pub struct GjmPrediction {
     pub relative: Vec<f64>,
     /// Absolute error per sample interval [SI: m/s and rad/s combined].
     pub absolute: Vec<f64>,
-    /// The floor under the relative error's denominator [m/s, rad/s].
+    /// The floor under the relative error's denominator \[m/s, rad/s\].
     pub floor: f64,
 }
 
@@ -127,7 +127,7 @@ pub fn probe_errors(sys: &System, traj: &Trajectory) -> Vec<(usize, usize, f64)>
     out
 }
 
-/// Position [m] of the object's centre of mass and attitude [rad] of the object, of `b`
+/// Position \[m\] of the object's centre of mass and attitude \[rad\] of the object, of `b`
 /// against `a`, at every sample both have.
 pub fn divergence(sys: &System, a: &Trajectory, b: &Trajectory) -> Vec<(f64, f64)> {
     let com = Point3::from(sys.bodies[0].com);
@@ -144,7 +144,7 @@ pub fn divergence(sys: &System, a: &Trajectory, b: &Trajectory) -> Vec<(f64, f64
 }
 
 /// The final object pose difference of `b` against `a` as a signed 6-vector
-/// (centre-of-mass position [m], rotation vector [rad]), for Richardson extrapolation.
+/// (centre-of-mass position \[m\], rotation vector \[rad\]), for Richardson extrapolation.
 pub fn final_difference(sys: &System, a: &Trajectory, b: &Trajectory) -> Vector6<f64> {
     let com = Point3::from(sys.bodies[0].com);
     let (x, y) = (
@@ -156,7 +156,7 @@ pub fn final_difference(sys: &System, a: &Trajectory, b: &Trajectory) -> Vector6
     Vector6::new(dp.x, dp.y, dp.z, dr.x, dr.y, dr.z)
 }
 
-/// Largest difference between actual and applied joint rates, per sample [rad/s].
+/// Largest difference between actual and applied joint rates, per sample \[rad/s\].
 pub fn motor_tracking(traj: &Trajectory) -> Vec<f64> {
     traj.samples
         .iter()
@@ -192,28 +192,28 @@ pub fn fitted_order(x: &[f64], y: &[f64]) -> f64 {
 pub struct Level {
     /// Engine substeps per sample.
     pub substeps: usize,
-    /// Substep length [s].
+    /// Substep length \[s\].
     pub h: f64,
     /// Final object pose difference against the analytic run, signed: centre-of-mass
-    /// position [m] and rotation vector [rad].
+    /// position \[m\] and rotation vector \[rad\].
     pub final_difference: [f64; 6],
-    /// |final position difference| [m].
+    /// |final position difference| \[m\].
     pub final_position: f64,
-    /// |final attitude difference| [deg].
+    /// |final attitude difference| \[deg\].
     pub final_attitude_deg: f64,
-    /// Largest attitude divergence over the run [deg].
+    /// Largest attitude divergence over the run \[deg\].
     pub max_attitude_deg: f64,
     /// Median relative GJM prediction error.
     pub gjm_median: f64,
     /// Largest |L| over the run relative to its scale.
     pub angular_momentum_drift: f64,
-    /// Wall-clock cost per sample of the engine run [us] (indicative; see the benches).
+    /// Wall-clock cost per sample of the engine run \[us\] (indicative; see the benches).
     pub cost_us_per_sample: f64,
-    /// |final attitude difference| [deg] against an analytic run driven by the *engine's own*
+    /// |final attitude difference| \[deg\] against an analytic run driven by the *engine's own*
     /// joint motion (its per-sample mean rates, so the joint angles agree at every sample):
     /// motor tracking removed, what is left is the object's motion alone.
     pub matched_final_attitude_deg: f64,
-    /// |final position difference| [m] of the same comparison.
+    /// |final position difference| \[m\] of the same comparison.
     pub matched_final_position: f64,
 }
 
@@ -230,9 +230,9 @@ pub struct Convergence {
     /// Order of each successive pair of levels.
     pub pairwise_orders: Vec<f64>,
     /// Richardson extrapolation of the final difference to h = 0 (with the fitted order) from
-    /// the two finest levels: what is left is model mismatch. Position [m], attitude [deg].
+    /// the two finest levels: what is left is model mismatch. Position \[m\], attitude \[deg\].
     pub extrapolated_position: f64,
-    /// See `extrapolated_position`; attitude [deg].
+    /// See `extrapolated_position`; attitude \[deg\].
     pub extrapolated_attitude_deg: f64,
     /// Least-squares order of the matched attitude difference (engine against the analytic
     /// plant driven by the engine's own joint motion) against h.

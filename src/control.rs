@@ -22,7 +22,7 @@ use nalgebra::{DMatrix, DVector, Matrix3xX, UnitQuaternion, Vector3};
 use std::collections::VecDeque;
 
 /// The quintic rest-to-rest profile `s(t) = 10 u^3 - 15 u^4 + 6 u^5`, `u = t / duration`
-/// clamped to [0, 1]: zero rate and acceleration at both ends.
+/// clamped to \[0, 1\]: zero rate and acceleration at both ends.
 pub fn quintic(t: f64, duration: f64) -> f64 {
     let u = (t / duration).clamp(0.0, 1.0);
     u * u * u * (10.0 + u * (-15.0 + 6.0 * u))
@@ -31,7 +31,7 @@ pub fn quintic(t: f64, duration: f64) -> f64 {
 /// A pose of the task frame: the interest point's position and the task body's attitude.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct TaskPose {
-    /// Interest point [m], world frame.
+    /// Interest point \[m\], world frame.
     pub position: Vector3<f64>,
     /// Attitude of the task body.
     pub attitude: UnitQuaternion<f64>,
@@ -47,7 +47,7 @@ impl TaskPose {
         }
     }
 
-    /// The attitude about z [rad] (the planar task's theta; exact for planar motion).
+    /// The attitude about z \[rad\] (the planar task's theta; exact for planar motion).
     pub fn yaw(&self) -> f64 {
         let (_, _, yaw) = self.attitude.euler_angles();
         yaw
@@ -60,16 +60,16 @@ impl TaskPose {
 pub struct DesiredCourse {
     /// Task pose at t = 0.
     pub start: TaskPose,
-    /// Total displacement of the interest point [m].
+    /// Total displacement of the interest point \[m\].
     pub translation: Vector3<f64>,
-    /// Total rotation as a rotation vector (axis times angle) [rad].
+    /// Total rotation as a rotation vector (axis times angle) \[rad\].
     pub rotation: Vector3<f64>,
-    /// Duration of the quintic [s].
+    /// Duration of the quintic \[s\].
     pub duration: f64,
 }
 
 impl DesiredCourse {
-    /// The desired task pose at time `t` [s].
+    /// The desired task pose at time `t` \[s\].
     pub fn at(&self, t: f64) -> TaskPose {
         let s = quintic(t, self.duration);
         TaskPose {
@@ -130,7 +130,7 @@ pub struct ControlOutput {
     pub applied: DVector<f64>,
     /// The command computed at this sample from the state at `k` (each robot's own rows).
     pub computed: DVector<f64>,
-    /// The task error `e(k)` in the task's rows ([m], [rad]).
+    /// The task error `e(k)` in the task's rows (\[m\], \[rad\]).
     pub error: DVector<f64>,
     /// The desired task pose at `k`.
     pub desired: TaskPose,
@@ -151,7 +151,7 @@ pub enum ControlError {
          least squares"
     )]
     Singular {
-        /// Simulation time [s].
+        /// Simulation time \[s\].
         time: f64,
         /// The robot whose law hit the singularity.
         robot: String,
@@ -163,7 +163,7 @@ pub enum ControlError {
     /// The GJM could not be evaluated.
     #[error("at t = {time:.3} s: {source}")]
     Numeric {
-        /// Simulation time [s].
+        /// Simulation time \[s\].
         time: f64,
         /// What failed.
         source: NumericError,

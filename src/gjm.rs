@@ -17,7 +17,7 @@ use nalgebra::{DMatrix, Matrix3xX, Matrix6, Matrix6xX, Vector3};
 pub struct InterestPoint {
     /// Body that carries the point and whose attitude is controlled.
     pub body: usize,
-    /// The point in the body's frame [m].
+    /// The point in the body's frame \[m\].
     pub point: Vector3<f64>,
 }
 

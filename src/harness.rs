@@ -16,7 +16,7 @@ use nalgebra::DVector;
 pub struct Sample {
     /// Sample index.
     pub k: usize,
-    /// Time of the sample [s].
+    /// Time of the sample \[s\].
     pub t: f64,
     /// Configuration at `t`.
     pub state: State,
@@ -24,7 +24,7 @@ pub struct Sample {
     pub desired: TaskPose,
     /// The measured task pose at `t`.
     pub actual: TaskPose,
-    /// The task error `e(k)` in the task's rows ([m], [rad]).
+    /// The task error `e(k)` in the task's rows (\[m\], \[rad\]).
     pub error: DVector<f64>,
     /// The command computed at `k`.
     pub commanded: DVector<f64>,
@@ -39,7 +39,7 @@ pub struct Sample {
 /// What a plant reports at the end of a sample interval.
 #[derive(Debug, Clone)]
 pub struct Readings {
-    /// Joint rates the plant actually has [rad/s].
+    /// Joint rates the plant actually has \[rad/s\].
     pub joint_rates: DVector<f64>,
     /// The object's twist (centre-of-mass velocity, angular velocity), world frame.
     pub object_twist: Twist,
@@ -47,7 +47,7 @@ pub struct Readings {
     pub momentum: Momentum,
     /// The configuration at the end of the interval.
     pub state: State,
-    /// How far the plant's joints are from holding [m] (see [`Plant::joint_slip`]).
+    /// How far the plant's joints are from holding \[m\] (see [`Plant::joint_slip`]).
     pub joint_slip: f64,
 }
 

@@ -34,7 +34,7 @@ pub struct Job {
     pub trajectories: Vec<Trajectory>,
     /// The report.
     pub report: Report,
-    /// Wall-clock time of the simulation [s].
+    /// Wall-clock time of the simulation \[s\].
     pub wall_time: f64,
 }
 

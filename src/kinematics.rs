@@ -11,11 +11,11 @@ use nalgebra::{DVector, Isometry3, Matrix3, Matrix3xX, Translation3, UnitQuatern
 pub struct Kinematics {
     /// World pose of each body frame.
     pub pose: Vec<Isometry3<f64>>,
-    /// World position of each body's centre of mass, `r_i` [m].
+    /// World position of each body's centre of mass, `r_i` \[m\].
     pub com: Vec<Vector3<f64>>,
-    /// World-frame inertia of each body about its centre of mass, `I_i` [kg m^2].
+    /// World-frame inertia of each body about its centre of mass, `I_i` \[kg m^2\].
     pub inertia: Vec<Matrix3<f64>>,
-    /// World position of each joint (a point of its axis), `p_i` [m].
+    /// World position of each joint (a point of its axis), `p_i` \[m\].
     pub joint_pos: Vec<Vector3<f64>>,
     /// World direction of each joint axis, `k_i` (unit).
     pub joint_axis: Vec<Vector3<f64>>,

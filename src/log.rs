@@ -141,28 +141,28 @@ pub struct LogMeta {
 /// reorder the fields.
 #[derive(foxglove::Encode, Debug, Clone, Default, PartialEq)]
 pub struct PlantState {
-    /// Simulation time [s].
+    /// Simulation time \[s\].
     pub t: f64,
-    /// Position of the object's frame origin [m], world frame.
+    /// Position of the object's frame origin \[m\], world frame.
     pub object_position: [f64; 3],
     /// Attitude of the object, quaternion `(x, y, z, w)`.
     pub object_orientation: [f64; 4],
-    /// Joint coordinates [rad or m].
+    /// Joint coordinates \[rad or m\].
     pub joint_angles: Vec<f64>,
-    /// Joint rates the controller computed at this sample [rad/s or m/s].
+    /// Joint rates the controller computed at this sample \[rad/s or m/s\].
     pub commanded_rates: Vec<f64>,
-    /// Joint rates held over `[k, k+1)` [rad/s or m/s].
+    /// Joint rates held over `[k, k+1)` \[rad/s or m/s\].
     pub applied_rates: Vec<f64>,
     /// Joint rates the plant actually had at the end of the interval (zeros at the last sample).
     pub joint_rates: Vec<f64>,
-    /// Object twist `(v, w)` at the end of the interval: centre-of-mass velocity [m/s] and
-    /// angular velocity [rad/s], world frame (zeros at the last sample).
+    /// Object twist `(v, w)` at the end of the interval: centre-of-mass velocity \[m/s\] and
+    /// angular velocity \[rad/s\], world frame (zeros at the last sample).
     pub object_twist: [f64; 6],
-    /// Total linear momentum P [kg m/s] at the end of the interval (zeros at the last sample).
+    /// Total linear momentum P \[kg m/s\] at the end of the interval (zeros at the last sample).
     pub linear_momentum: [f64; 3],
-    /// Total angular momentum L about the world origin [kg m^2/s] (zeros at the last sample).
+    /// Total angular momentum L about the world origin \[kg m^2/s\] (zeros at the last sample).
     pub angular_momentum: [f64; 3],
-    /// Task error `e(k)` in the task's rows ([m], [rad]); planar: `(x, y, theta)`.
+    /// Task error `e(k)` in the task's rows (\[m\], \[rad\]); planar: `(x, y, theta)`.
     pub tracking_error: Vec<f64>,
     /// Smallest singular value of the J* the controller used.
     pub sigma_min: f64,
@@ -179,22 +179,22 @@ pub struct SourceMetrics {
     pub gjm_error: f64,
     /// GJM prediction error relative to `max(|twist|, 1e-9)`.
     pub gjm_relative_error: f64,
-    /// Distance of the object's centre of mass from the reference's [m].
+    /// Distance of the object's centre of mass from the reference's \[m\].
     pub position_divergence: f64,
-    /// Attitude of the object against the reference's [deg].
+    /// Attitude of the object against the reference's \[deg\].
     pub attitude_divergence_deg: f64,
-    /// |P| [kg m/s].
+    /// |P| \[kg m/s\].
     pub linear_momentum: f64,
-    /// |L| about the system's centre of mass [kg m^2/s].
+    /// |L| about the system's centre of mass \[kg m^2/s\].
     pub angular_momentum: f64,
-    /// Largest |actual - applied| joint rate [rad/s or m/s].
+    /// Largest |actual - applied| joint rate \[rad/s or m/s\].
     pub motor_tracking: f64,
 }
 
 /// The per-sample comparison on `/compare/metrics` (schema [`METRICS_SCHEMA`]).
 #[derive(foxglove::Encode, Debug, Clone, Default, PartialEq)]
 pub struct CompareMetrics {
-    /// Simulation time [s].
+    /// Simulation time \[s\].
     pub t: f64,
     /// The reference source.
     pub reference: String,
@@ -538,7 +538,7 @@ impl McapLog {
         })
     }
 
-    /// Logs sample `k` at simulation time `t` [s]: `samples[i]` belongs to the `i`-th source
+    /// Logs sample `k` at simulation time `t` \[s\]: `samples[i]` belongs to the `i`-th source
     /// given to [`create`](Self::create). Writes `/<source>/tf`, `/<source>/scene` and
     /// `/<source>/state` for each source and, with two or more sources, `/compare/metrics`,
     /// all at log time `round(t * 1e9)` ns, which must increase from call to call.
@@ -864,7 +864,7 @@ pub struct AttachmentInfo {
     pub name: String,
     /// Media type.
     pub media_type: String,
-    /// Size [bytes].
+    /// Size \[bytes\].
     pub size: usize,
 }
 
@@ -886,7 +886,7 @@ pub struct Headline {
 pub struct Inspection {
     /// The file.
     pub path: PathBuf,
-    /// File size [bytes].
+    /// File size \[bytes\].
     pub size: u64,
     /// Whether the file has a summary section (a complete file does).
     pub has_summary: bool,
@@ -894,7 +894,7 @@ pub struct Inspection {
     pub channels: Vec<ChannelInfo>,
     /// Total number of messages.
     pub message_count: u64,
-    /// Log time of the first and the last message [s] (`None` without messages).
+    /// Log time of the first and the last message \[s\] (`None` without messages).
     pub time_span: Option<(f64, f64)>,
     /// Metadata records: name and key/values.
     pub metadata: Vec<(String, BTreeMap<String, String>)>,

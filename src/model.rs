@@ -21,20 +21,20 @@ use nalgebra::{Isometry3, Matrix3, SymmetricEigen, Unit, Vector3};
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum JointKind {
-    /// Rotation about the axis by the coordinate [rad].
+    /// Rotation about the axis by the coordinate \[rad\].
     Revolute,
-    /// Translation along the axis by the coordinate [m].
+    /// Translation along the axis by the coordinate \[m\].
     Prismatic,
 }
 
 /// The shape shown for a body in viewers and used for the engine's (non-colliding) colliders.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Shape {
-    /// A box with the given full edge lengths [m], centred at `center` in the body frame.
+    /// A box with the given full edge lengths \[m\], centred at `center` in the body frame.
     Box {
-        /// Full edge lengths along the body axes [m].
+        /// Full edge lengths along the body axes \[m\].
         size: Vector3<f64>,
-        /// Centre of the box in the body frame [m].
+        /// Centre of the box in the body frame \[m\].
         center: Vector3<f64>,
     },
 }
@@ -44,11 +44,11 @@ pub enum Shape {
 pub struct Body {
     /// Unique name.
     pub name: String,
-    /// Mass [kg], strictly positive.
+    /// Mass \[kg\], strictly positive.
     pub mass: f64,
-    /// Centre of mass in the body frame [m].
+    /// Centre of mass in the body frame \[m\].
     pub com: Vector3<f64>,
-    /// Inertia tensor about the centre of mass, in body axes [kg m^2]; symmetric positive
+    /// Inertia tensor about the centre of mass, in body axes \[kg m^2\]; symmetric positive
     /// definite and satisfying the triangle inequality on its principal moments.
     pub inertia: Matrix3<f64>,
     /// Display shape.
@@ -269,7 +269,7 @@ impl System {
         self.joints.len()
     }
 
-    /// Total mass `w` of the system [kg].
+    /// Total mass `w` of the system \[kg\].
     pub fn total_mass(&self) -> f64 {
         self.bodies.iter().map(|b| b.mass).sum()
     }

@@ -84,7 +84,7 @@ pub fn momentum_matrices(
     MomentumMatrices { hs, hm }
 }
 
-/// Centre of mass of the whole system, `r_g` [m], from body positions alone.
+/// Centre of mass of the whole system, `r_g` \[m\], from body positions alone.
 pub fn system_com(sys: &System, kin: &Kinematics) -> Vector3<f64> {
     let mut rg = Vector3::zeros();
     for (i, b) in sys.bodies.iter().enumerate() {

@@ -18,7 +18,7 @@ pub const RO_TOML: &str = include_str!("../validation/scenarios/ro.toml");
 /// The paper's R-O-R system (object + two robots), as shipped in `validation/scenarios/ror.toml`.
 pub const ROR_TOML: &str = include_str!("../validation/scenarios/ror.toml");
 
-/// Inertia about the centre of mass in body axes [kg m^2]; products default to zero.
+/// Inertia about the centre of mass in body axes \[kg m^2\]; products default to zero.
 #[derive(Debug, Clone, Copy, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct RawInertia {
@@ -55,19 +55,19 @@ pub struct RawObject {
     /// Name, default `object`.
     #[serde(default = "default_object_name")]
     pub name: String,
-    /// Mass [kg].
+    /// Mass \[kg\].
     pub mass: f64,
-    /// Inertia about the centre of mass [kg m^2].
+    /// Inertia about the centre of mass \[kg m^2\].
     pub inertia: RawInertia,
-    /// Centre of mass in the object frame [m].
+    /// Centre of mass in the object frame \[m\].
     #[serde(default)]
     pub com: [f64; 3],
-    /// Display box edge lengths [m].
+    /// Display box edge lengths \[m\].
     pub size: [f64; 3],
-    /// Initial position of the object frame [m].
+    /// Initial position of the object frame \[m\].
     #[serde(default)]
     pub position: [f64; 3],
-    /// Initial attitude as roll, pitch, yaw [deg] (x, then y, then z, about fixed axes).
+    /// Initial attitude as roll, pitch, yaw \[deg\] (x, then y, then z, about fixed axes).
     #[serde(default)]
     pub rpy_deg: [f64; 3],
 }
@@ -88,36 +88,36 @@ pub struct RawLink {
     /// `revolute` (default) or `prismatic`.
     #[serde(default = "default_kind")]
     pub joint: JointKind,
-    /// Joint frame origin in the parent's frame [m].
+    /// Joint frame origin in the parent's frame \[m\].
     pub position: [f64; 3],
-    /// Joint frame orientation in the parent's frame, roll-pitch-yaw [deg].
+    /// Joint frame orientation in the parent's frame, roll-pitch-yaw \[deg\].
     #[serde(default)]
     pub rpy_deg: [f64; 3],
     /// Joint axis in the joint frame; any non-zero length, normalised on reading.
     #[serde(default = "default_axis")]
     pub axis: [f64; 3],
-    /// Joint frame origin in this link's own frame [m]; default: the link frame is the joint
+    /// Joint frame origin in this link's own frame \[m\]; default: the link frame is the joint
     /// frame.
     #[serde(default)]
     pub child_position: [f64; 3],
-    /// Joint frame orientation in this link's own frame, roll-pitch-yaw [deg].
+    /// Joint frame orientation in this link's own frame, roll-pitch-yaw \[deg\].
     #[serde(default)]
     pub child_rpy_deg: [f64; 3],
-    /// Initial joint angle [deg] (revolute joints).
+    /// Initial joint angle \[deg\] (revolute joints).
     #[serde(default)]
     pub angle_deg: Option<f64>,
-    /// Initial joint displacement [m] (prismatic joints).
+    /// Initial joint displacement \[m\] (prismatic joints).
     #[serde(default)]
     pub offset: Option<f64>,
-    /// Mass [kg].
+    /// Mass \[kg\].
     pub mass: f64,
-    /// Inertia about the centre of mass [kg m^2].
+    /// Inertia about the centre of mass \[kg m^2\].
     pub inertia: RawInertia,
-    /// Centre of mass in the link frame [m].
+    /// Centre of mass in the link frame \[m\].
     pub com: [f64; 3],
-    /// Display box edge lengths [m].
+    /// Display box edge lengths \[m\].
     pub size: [f64; 3],
-    /// Centre of the display box in the link frame [m]; default: the centre of mass.
+    /// Centre of the display box in the link frame \[m\]; default: the centre of mass.
     #[serde(default)]
     pub box_center: Option<[f64; 3]>,
 }
@@ -138,7 +138,7 @@ pub struct RawRobot {
     /// The robot's own body (its base spacecraft); default: the last link.
     #[serde(default)]
     pub base: Option<String>,
-    /// Communication delay [samples] of this robot's view of the other robots; default: the
+    /// Communication delay \[samples\] of this robot's view of the other robots; default: the
     /// controller's `communication_delay`.
     #[serde(default)]
     pub communication_delay: Option<usize>,
@@ -152,19 +152,19 @@ pub struct RawRobot {
 #[derive(Debug, Clone, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct TaskSpec {
-    /// Attitude change [deg] about `axis`.
+    /// Attitude change \[deg\] about `axis`.
     #[serde(default = "default_rotation")]
     pub rotation_deg: f64,
     /// Axis of the attitude change (world frame), normalised on reading.
     #[serde(default = "default_axis")]
     pub axis: [f64; 3],
-    /// Desired displacement of the interest point [m] over the same quintic.
+    /// Desired displacement of the interest point \[m\] over the same quintic.
     #[serde(default)]
     pub translation: [f64; 3],
-    /// Duration of the quintic [s].
+    /// Duration of the quintic \[s\].
     #[serde(default = "default_duration")]
     pub duration: f64,
-    /// Hold after the quintic [s].
+    /// Hold after the quintic \[s\].
     #[serde(default = "default_hold")]
     pub hold: f64,
     /// `true`: task `(x, y, theta_z)` (3 rows); `false`: full 6-D twist.
@@ -173,7 +173,7 @@ pub struct TaskSpec {
     /// Body carrying the interest point and whose attitude is controlled; default the object.
     #[serde(default)]
     pub body: Option<String>,
-    /// Interest point in that body's frame [m]; default its centre of mass.
+    /// Interest point in that body's frame \[m\]; default its centre of mass.
     #[serde(default)]
     pub point: Option<[f64; 3]>,
 }
@@ -220,24 +220,24 @@ pub enum NullSpace {
 #[derive(Debug, Clone, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct ControllerSpec {
-    /// Sampling period T [s].
+    /// Sampling period T \[s\].
     #[serde(default = "default_period")]
     pub period: f64,
-    /// Diagonal of Lambda [1/s], one entry per task row (3 planar, 6 spatial), or one value
+    /// Diagonal of Lambda \[1/s\], one entry per task row (3 planar, 6 spatial), or one value
     /// for all. The paper's -0.3 makes `-Lambda e` a positive feedback on the error.
     #[serde(default = "default_gain")]
     pub gain: Vec<f64>,
-    /// Computation delay [samples]: the command from the state at k acts during
+    /// Computation delay \[samples\]: the command from the state at k acts during
     /// [k + d, k + d + 1).
     #[serde(default = "default_one")]
     pub computation_delay: usize,
-    /// Communication delay [samples] of each robot's view of the others (Eqs. 10-11).
+    /// Communication delay \[samples\] of each robot's view of the others (Eqs. 10-11).
     #[serde(default = "default_one")]
     pub communication_delay: usize,
     /// Secondary objective for the null-space term.
     #[serde(default = "default_null")]
     pub null_space: NullSpace,
-    /// Gain of the null-space objective [1/s].
+    /// Gain of the null-space objective \[1/s\].
     #[serde(default)]
     pub null_gain: f64,
     /// Damped-least-squares factor mu (singular values s become s / (s^2 + mu^2)); 0 gives
@@ -340,14 +340,14 @@ pub struct Scenario {
     pub system: System,
     /// The initial configuration (all velocities zero: zero initial momentum).
     pub initial: State,
-    /// The initial joint coordinates as written in the file ([deg] for revolute joints, [m]
+    /// The initial joint coordinates as written in the file (\[deg\] for revolute joints, \[m\]
     /// for prismatic ones), for output that echoes the user's numbers exactly.
     pub initial_written: Vec<f64>,
     /// The task.
     pub task: TaskSpec,
     /// The controller.
     pub controller: ControllerSpec,
-    /// Per robot communication delay [samples].
+    /// Per robot communication delay \[samples\].
     pub communication_delays: Vec<usize>,
     /// The analytic plant.
     pub analytic: AnalyticSpec,

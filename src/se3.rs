@@ -7,7 +7,7 @@ pub fn skew(a: &Vector3<f64>) -> Matrix3<f64> {
     a.cross_matrix()
 }
 
-/// Rotation vector (axis times angle, angle in [0, pi]) of `r`: the logarithm on SO(3).
+/// Rotation vector (axis times angle, angle in \[0, pi\]) of `r`: the logarithm on SO(3).
 pub fn log(r: &UnitQuaternion<f64>) -> Vector3<f64> {
     r.scaled_axis()
 }

@@ -8,7 +8,7 @@ use nalgebra::{DVector, Isometry3, Vector3};
 pub struct State {
     /// World pose of the root body's frame.
     pub root: Isometry3<f64>,
-    /// Joint coordinates [rad or m], in [`crate::model::System`] joint order.
+    /// Joint coordinates \[rad or m\], in [`crate::model::System`] joint order.
     pub q: DVector<f64>,
 }
 
@@ -23,9 +23,9 @@ impl State {
 /// angular velocity, both in world coordinates.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Twist {
-    /// Linear velocity of the reference point [m/s], world frame.
+    /// Linear velocity of the reference point \[m/s\], world frame.
     pub linear: Vector3<f64>,
-    /// Angular velocity [rad/s], world frame.
+    /// Angular velocity \[rad/s\], world frame.
     pub angular: Vector3<f64>,
 }
 
@@ -54,8 +54,8 @@ impl Twist {
 /// Total momentum of the system.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Momentum {
-    /// Linear momentum P [kg m/s].
+    /// Linear momentum P \[kg m/s\].
     pub linear: Vector3<f64>,
-    /// Angular momentum L [kg m^2/s] about the world origin.
+    /// Angular momentum L \[kg m^2/s\] about the world origin.
     pub angular: Vector3<f64>,
 }

@@ -1,5 +1,5 @@
 //! What the two rapier3d-f64 formulations share: the physics world (zero gravity, no
-//! colliders), the engine settings, and the translation of a [`System`]'s bodies and joints
+//! colliders), the engine settings, and the translation of a [`System`](crate::model::System)'s bodies and joints
 //! into rapier's mass properties and joints. Conversions between nalgebra and rapier's glam
 //! types happen here and in the two plants only.
 
@@ -18,7 +18,7 @@ pub struct EngineSpec {
     /// PGS iterations inside each substep (rapier's `num_internal_pgs_iterations`).
     #[serde(default = "default_pgs")]
     pub pgs_iterations: usize,
-    /// Velocity-motor gain of every joint (`MotorModel::AccelerationBased`) [1/s].
+    /// Velocity-motor gain of every joint (`MotorModel::AccelerationBased`) \[1/s\].
     #[serde(default = "default_gain")]
     pub motor_gain: f64,
 }

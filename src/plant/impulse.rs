@@ -85,7 +85,7 @@ impl ImpulsePlant {
         }
     }
 
-    /// Largest distance between the two bodies' copies of each joint's anchor [m]: how far
+    /// Largest distance between the two bodies' copies of each joint's anchor \[m\]: how far
     /// the impulse joints have slipped.
     pub fn anchor_gap(&self) -> f64 {
         let mut worst: f64 = 0.0;

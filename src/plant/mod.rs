@@ -20,7 +20,7 @@ pub enum PlantError {
     NotFinite {
         /// The plant.
         plant: String,
-        /// Simulation time [s].
+        /// Simulation time \[s\].
         time: f64,
     },
     /// A numerical failure inside the plant (e.g. a singular momentum matrix).
@@ -28,7 +28,7 @@ pub enum PlantError {
     Numeric {
         /// The plant.
         plant: String,
-        /// Simulation time [s].
+        /// Simulation time \[s\].
         time: f64,
         /// What failed.
         message: String,
@@ -61,21 +61,21 @@ pub trait Plant {
     fn name(&self) -> &str;
     /// The system it models.
     fn system(&self) -> &System;
-    /// Simulation time [s].
+    /// Simulation time \[s\].
     fn time(&self) -> f64;
     /// The configuration now.
     fn state(&self) -> State;
     /// Sets the joint rates to hold over the next [`Plant::advance`] (zero-order hold).
     fn apply(&mut self, qdot: &DVector<f64>) -> Result<(), PlantError>;
-    /// Advances by `dt` [s] with the applied joint rates held.
+    /// Advances by `dt` \[s\] with the applied joint rates held.
     fn advance(&mut self, dt: f64) -> Result<(), PlantError>;
-    /// The joint rates the plant actually has now [rad/s or m/s].
+    /// The joint rates the plant actually has now \[rad/s or m/s\].
     fn joint_rates(&self) -> DVector<f64>;
     /// The object's twist now: velocity of its centre of mass and angular velocity, world frame.
     fn object_twist(&self) -> Twist;
     /// Total momentum now (linear, and angular about the world origin).
     fn momentum(&self) -> Momentum;
-    /// How far the joints are from holding [m]: the largest distance between the two bodies'
+    /// How far the joints are from holding \[m\]: the largest distance between the two bodies'
     /// copies of a joint anchor. Zero for plants whose joints hold by construction.
     fn joint_slip(&self) -> f64 {
         0.0
