@@ -201,3 +201,55 @@ fn singular_start_stops_with_a_clear_error_or_runs_on_with_damping() {
         "damped least squares produced a non-finite value"
     );
 }
+
+/// Largest attitude change of any robot's own body over a run [rad].
+fn base_rotation(sc: &Scenario, traj: &Trajectory) -> f64 {
+    let sys = &sc.system;
+    let k0 = Kinematics::of(sys, &traj.samples[0].state);
+    traj.samples
+        .iter()
+        .map(|s| {
+            let k = Kinematics::of(sys, &s.state);
+            sys.robots
+                .iter()
+                .map(|r| {
+                    se3::log(&(k.pose[r.base].rotation * k0.pose[r.base].rotation.inverse())).norm()
+                })
+                .fold(0.0, f64::max)
+        })
+        .fold(0.0, f64::max)
+}
+
+#[test]
+fn null_space_term_keeps_the_robots_bodies_still_without_disturbing_the_task() {
+    // R-O-R has 6 joints for 3 task rows: a 3-dimensional null space. The secondary objective
+    // "keep each robot's own body at its initial attitude" acts only there, so the task must
+    // be reached as well as with k = 0 while the bodies turn less.
+    let plain = preset("ror", &[]);
+    let null = preset(
+        "ror",
+        &[
+            "controller.null_space=\"base_attitude\"",
+            "controller.null_gain=0.5",
+        ],
+    );
+    let (tp, tn) = (run(&plain), run(&null));
+    let (bp, bn) = (base_rotation(&plain, &tp), base_rotation(&null, &tn));
+    let fin = plant_figures(&null.system, &tn)
+        .get("final_attitude_error")
+        .unwrap()
+        .value;
+    println!(
+        "robot bodies turn {:.3} deg with k = 0, {:.3} deg with the null-space objective; final attitude error {fin:.2e} deg",
+        bp.to_degrees(),
+        bn.to_degrees()
+    );
+    assert!(
+        fin < 0.01,
+        "the null-space term disturbed the task: {fin:.3e} deg"
+    );
+    assert!(
+        bn < 0.5 * bp,
+        "the null-space objective should at least halve the bodies' rotation"
+    );
+}
