@@ -159,6 +159,10 @@ pub fn main() -> ExitCode {
     };
     match result {
         Ok(code) => code,
+        Err(e) if INTERRUPTED.load(Ordering::SeqCst) => {
+            eprintln!("error: {e:#}\ninterrupted: no log was written");
+            ExitCode::from(130)
+        }
         Err(e) => {
             eprintln!("error: {e:#}");
             ExitCode::from(1)
@@ -350,14 +354,16 @@ fn progress(n: usize, what: &str) -> indicatif::ProgressBar {
 
 /// A flag set by Ctrl-C, so a run stops between samples and leaves no half-written log.
 fn interrupt_flag() -> &'static AtomicBool {
-    static FLAG: AtomicBool = AtomicBool::new(false);
     static INSTALLED: std::sync::Once = std::sync::Once::new();
     INSTALLED.call_once(|| {
         // Without a handler Ctrl-C still ends the process; the run just cannot clean up.
-        let _ = ctrlc::set_handler(|| FLAG.store(true, Ordering::SeqCst));
+        let _ = ctrlc::set_handler(|| INTERRUPTED.store(true, Ordering::SeqCst));
     });
-    &FLAG
+    &INTERRUPTED
 }
+
+/// Set by Ctrl-C (SIGINT) once [`interrupt_flag`] installed the handler.
+static INTERRUPTED: AtomicBool = AtomicBool::new(false);
 
 /// The git revision of the source tree this binary was built from, if git can tell.
 fn git_revision() -> String {
