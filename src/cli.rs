@@ -530,7 +530,7 @@ fn check(args: CheckArgs, bless: bool) -> Result<ExitCode> {
     } else {
         args.scenarios.clone()
     };
-    if bless && specs.len() != 1 && args.scenarios.is_empty() {
+    if bless && args.scenarios.is_empty() {
         bail!("bless one scenario at a time: name it");
     }
     let mut worst = Outcome::Holds;

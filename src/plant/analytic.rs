@@ -98,6 +98,12 @@ impl AnalyticPlant {
 
     /// Twists of every body now (velocity of each centre of mass, angular velocity).
     pub fn body_twists(&self) -> Vec<Twist> {
+        self.kinematics_and_twists().1
+    }
+
+    /// The kinematics of the current state and every body's twist, from one forward-kinematics
+    /// pass.
+    fn kinematics_and_twists(&self) -> (crate::kinematics::Kinematics, Vec<Twist>) {
         let mut ws = self.ws.clone();
         forward_kinematics(&self.sys, &self.state, &mut ws.kin);
         // H_s is the locked inertia of the whole system, invertible for positive masses; should it
@@ -105,12 +111,13 @@ impl AnalyticPlant {
         let map = base_map_from_kin(&self.sys, &mut ws)
             .unwrap_or_else(|_| nalgebra::Matrix6xX::from_element(self.sys.dof(), f64::NAN));
         let tw = map * &self.qdot;
-        body_twists(
+        let twists = body_twists(
             &self.sys,
             &ws.kin,
             &Twist::from_slice(tw.as_slice()),
             &self.qdot,
-        )
+        );
+        (ws.kin, twists)
     }
 }
 
@@ -177,8 +184,8 @@ impl Plant for AnalyticPlant {
     }
 
     fn momentum(&self) -> Momentum {
-        let kin = crate::kinematics::Kinematics::of(&self.sys, &self.state);
-        total_momentum(&self.sys, &kin, &self.body_twists())
+        let (kin, twists) = self.kinematics_and_twists();
+        total_momentum(&self.sys, &kin, &twists)
     }
 
     fn probe(&self, joint: usize, rate: f64, dt: f64) -> Option<Result<super::Probe, PlantError>> {

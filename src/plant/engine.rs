@@ -183,13 +183,21 @@ pub fn mass_properties(body: &Body) -> MassProperties {
     )
 }
 
-/// The inertia tensor, centre of mass and mass that a rapier body actually has, in the body
-/// frame, for comparison with the model.
-pub fn engine_mass_properties(rb: &RigidBody) -> (f64, Vector3<f64>, Matrix3<f64>) {
-    let mp = rb.mass_properties().local_mprops;
-    let com: Vector3<f64> = mp.local_com.into();
-    let inertia = rapier3d_f64::utils::mat_to_na(mp.reconstruct_inertia_matrix());
-    (mp.mass(), com, inertia)
+/// Mass, centre of mass and inertia tensor (both in the body frame) that each of the rapier
+/// bodies `handles` actually has, for comparison with the model.
+pub fn engine_mass_properties(
+    world: &World,
+    handles: &[RigidBodyHandle],
+) -> Vec<(f64, Vector3<f64>, Matrix3<f64>)> {
+    handles
+        .iter()
+        .map(|&h| {
+            let mp = world.bodies[h].mass_properties().local_mprops;
+            let com: Vector3<f64> = mp.local_com.into();
+            let inertia = rapier3d_f64::utils::mat_to_na(mp.reconstruct_inertia_matrix());
+            (mp.mass(), com, inertia)
+        })
+        .collect()
 }
 
 /// A rotation taking the x axis to `axis` (rapier's one-dof joints move about or along the

@@ -122,10 +122,7 @@ impl ImpulsePlant {
 
     /// Mass, centre of mass and inertia (body frame) of each body as the engine has them.
     pub fn engine_mass_properties(&self) -> Vec<(f64, Vector3<f64>, nalgebra::Matrix3<f64>)> {
-        self.handles
-            .iter()
-            .map(|&h| super::engine::engine_mass_properties(&self.world.bodies[h]))
-            .collect()
+        super::engine::engine_mass_properties(&self.world, &self.handles)
     }
 
     /// The engine settings.

@@ -145,10 +145,7 @@ impl MultibodyPlant {
     pub fn engine_mass_properties(
         &self,
     ) -> Vec<(f64, nalgebra::Vector3<f64>, nalgebra::Matrix3<f64>)> {
-        self.handles
-            .iter()
-            .map(|&h| super::engine::engine_mass_properties(&self.world.bodies[h]))
-            .collect()
+        super::engine::engine_mass_properties(&self.world, &self.handles)
     }
 
     /// Moves the system to `state` (root pose and joint coordinates) with forward kinematics.
