@@ -4,8 +4,12 @@
 //! Ids: `gjm/ror` (the paper's R-O-R at its initial pose, 6 joints), `gjm/spatial` (two 7-joint
 //! arms, 14 joints), `gjm/chain_<n>` (one robot, a chain of n joints with axes cycling z, y, x
 //! and offsets between them), for the growth of the cost with the joint count.
+//!
+//! After the run, the chains' medians are fitted (least squares, `t = a + b n`, and the slope
+//! of `log t` against `log n`), printed, and drawn against the joint count into
+//! `target/criterion/gjm/cost_vs_joints.svg` (the README's `docs/gjm-cost.svg` is a copy).
 
-use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
+use criterion::{criterion_group, BenchmarkId, Criterion};
 use freefloat::algorithms::gjm::{gjm_into, GjmWorkspace, InterestPoint};
 use freefloat::algorithms::kinematics::{forward_kinematics, Kinematics};
 use freefloat::model::{Body, Joint, JointKind, Robot, System, Visual};
@@ -112,7 +116,7 @@ fn bench_gjm(c: &mut Criterion) {
         &spatial.system,
         &spatial.initial,
     );
-    for n in [6usize, 12, 25, 50, 100] {
+    for n in CHAINS {
         let (sys, st) = chain(n);
         case(
             &mut g,
@@ -124,5 +128,139 @@ fn bench_gjm(c: &mut Criterion) {
     g.finish();
 }
 
+/// The chain lengths of `gjm/chain_<n>`.
+const CHAINS: [usize; 5] = [6, 12, 25, 50, 100];
+
 criterion_group!(benches, bench_gjm);
-criterion_main!(benches);
+
+fn main() {
+    let started = std::time::SystemTime::now();
+    benches();
+    Criterion::default().configure_from_args().final_summary();
+    match chain_medians(started) {
+        Some(points) if points.len() >= 3 => growth(&points),
+        _ => println!("cost against joint count: not every gjm/chain_<n> ran, no fit drawn"),
+    }
+}
+
+/// The median [ns] of each `gjm/chain_<n>` that criterion measured in this run (an estimate on
+/// disk from an earlier, filtered run is not mixed in).
+fn chain_medians(started: std::time::SystemTime) -> Option<Vec<(f64, f64)>> {
+    let dir = criterion_dir()?;
+    let points: Vec<(f64, f64)> = CHAINS
+        .iter()
+        .filter_map(|&n| {
+            let path = dir.join(format!("chain_{n}/new/estimates.json"));
+            let fresh = std::fs::metadata(&path).and_then(|m| m.modified()).ok()? >= started;
+            if !fresh {
+                return None;
+            }
+            let text = std::fs::read_to_string(path).ok()?;
+            let v: serde_json::Value = serde_json::from_str(&text).ok()?;
+            Some((n as f64, v["median"]["point_estimate"].as_f64()?))
+        })
+        .collect();
+    Some(points)
+}
+
+/// `target/criterion/gjm`, wherever the target folder is.
+fn criterion_dir() -> Option<std::path::PathBuf> {
+    let target = std::env::var_os("CARGO_TARGET_DIR")
+        .map(std::path::PathBuf::from)
+        .unwrap_or_else(|| std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("target"));
+    let dir = target.join("criterion/gjm");
+    dir.is_dir().then_some(dir)
+}
+
+/// Fits and draws the cost against the joint count.
+fn growth(points: &[(f64, f64)]) {
+    let n = points.len() as f64;
+    let (sx, sy) = points
+        .iter()
+        .fold((0.0, 0.0), |(a, b), (x, y)| (a + x, b + y));
+    let (mx, my) = (sx / n, sy / n);
+    let sxx: f64 = points.iter().map(|(x, _)| (x - mx).powi(2)).sum();
+    let sxy: f64 = points.iter().map(|(x, y)| (x - mx) * (y - my)).sum();
+    let b = sxy / sxx;
+    let a = my - b * mx;
+    let worst = points
+        .iter()
+        .map(|(x, y)| ((a + b * x) - y).abs() / y)
+        .fold(0.0, f64::max);
+    let (x0, y0) = points[points.len() - 3];
+    let (x1, y1) = points[points.len() - 1];
+    let slope = (y1 / y0).ln() / (x1 / x0).ln();
+    println!(
+        "cost against joint count: t = {:.3} us + {:.1} ns x n (worst point {:.1}% off the line); \
+         log-log slope from {x0} to {x1} joints: {slope:.3}",
+        a / 1e3,
+        b,
+        100.0 * worst
+    );
+    if let Some(dir) = criterion_dir() {
+        let path = dir.join("cost_vs_joints.svg");
+        match draw(&path, points, a, b, slope) {
+            Ok(()) => println!("drawn: {}", path.display()),
+            Err(e) => println!(
+                "cost against joint count: cannot draw {}: {e}",
+                path.display()
+            ),
+        }
+    }
+}
+
+fn draw(
+    path: &std::path::Path,
+    points: &[(f64, f64)],
+    a: f64,
+    b: f64,
+    slope: f64,
+) -> Result<(), Box<dyn std::error::Error>> {
+    use plotters::prelude::*;
+    let root = SVGBackend::new(path, (640, 400)).into_drawing_area();
+    root.fill(&WHITE)?;
+    let xmax = points.iter().map(|p| p.0).fold(0.0, f64::max) * 1.05;
+    let ymax = points.iter().map(|p| p.1 / 1e3).fold(0.0, f64::max) * 1.1;
+    let mut chart = ChartBuilder::on(&root)
+        .caption(
+            format!(
+                "J* (Eq. 5) of a chain: median cost, fit {:.2} us + {:.0} ns/joint",
+                a / 1e3,
+                b
+            ),
+            ("sans-serif", 16),
+        )
+        .margin(12)
+        .x_label_area_size(40)
+        .y_label_area_size(56)
+        .build_cartesian_2d(0.0..xmax, 0.0..ymax)?;
+    chart
+        .configure_mesh()
+        .x_desc("joints n")
+        .y_desc("time per J* [us]")
+        .draw()?;
+    let blue = RGBColor(31, 119, 180);
+    chart
+        .draw_series(LineSeries::new(
+            [(0.0, a / 1e3), (xmax, (a + b * xmax) / 1e3)],
+            ShapeStyle::from(&RGBColor(120, 120, 120)).stroke_width(1),
+        ))?
+        .label(format!("least-squares line (log-log slope {slope:.2})"))
+        .legend(|(x, y)| PathElement::new([(x, y), (x + 18, y)], RGBColor(120, 120, 120)));
+    chart
+        .draw_series(
+            points
+                .iter()
+                .map(|&(x, y)| Circle::new((x, y / 1e3), 4, blue.filled())),
+        )?
+        .label("criterion median, gjm/chain_<n>")
+        .legend(move |(x, y)| Circle::new((x + 9, y), 4, blue.filled()));
+    chart
+        .configure_series_labels()
+        .position(SeriesLabelPosition::UpperLeft)
+        .border_style(BLACK)
+        .background_style(WHITE)
+        .draw()?;
+    root.present()?;
+    Ok(())
+}
