@@ -65,6 +65,8 @@ pub struct GjmWorkspace {
     second: Vec<Matrix3<f64>>,
     /// The object map `-H_s^-1 H_m` (6 x n) of the last [`object_map_into`].
     map: Matrix6xX<f64>,
+    /// `H_s` factored at the configuration of the last [`prepare_configuration`].
+    locked: Option<LockedInertia>,
 }
 
 impl GjmWorkspace {
@@ -76,6 +78,7 @@ impl GjmWorkspace {
             first: vec![Vector3::zeros(); nb],
             second: vec![Matrix3::zeros(); nb],
             map: Matrix6xX::zeros(sys.dof()),
+            locked: None,
         }
     }
 
@@ -129,6 +132,7 @@ fn composites(sys: &System, kin: &Kinematics, ws: &mut GjmWorkspace) {
 /// first moment and `J` the inertia of the whole system about `r_0`,
 /// `(P, L) = (w v0 + w0 x S, S x v0 + J w0)`; eliminating `v0` leaves the system's inertia about
 /// its own centre of mass, `I_g = J - (|S|^2 E - S S^T) / w`, symmetric positive definite.
+#[derive(Debug, Clone)]
 struct LockedInertia {
     w: f64,
     s: Vector3<f64>,
@@ -232,8 +236,38 @@ pub fn object_twist(
     qdot: &DVector<f64>,
     ws: &mut GjmWorkspace,
 ) -> Result<Vector6<f64>, NumericError> {
+    prepare_configuration(sys, kin, ws)?;
+    Ok(object_twist_prepared(sys, kin, qdot, ws))
+}
+
+/// The part of [`object_twist`] that depends on the configuration alone: the subtree
+/// composites and the factored `H_s`, kept in `ws` for [`object_twist_prepared`].
+pub(crate) fn prepare_configuration(
+    sys: &System,
+    kin: &Kinematics,
+    ws: &mut GjmWorkspace,
+) -> Result<(), NumericError> {
     composites(sys, kin, ws);
-    let h = LockedInertia::of(ws)?;
+    ws.locked = Some(LockedInertia::of(ws)?);
+    Ok(())
+}
+
+/// [`object_twist`] for new joint rates at the configuration last given to
+/// [`prepare_configuration`] (`kin` must be the kinematics it was given): the same arithmetic,
+/// without recomputing the composites.
+///
+/// # Panics
+/// If `ws` was never prepared, a programming error.
+pub(crate) fn object_twist_prepared(
+    sys: &System,
+    kin: &Kinematics,
+    qdot: &DVector<f64>,
+    ws: &GjmWorkspace,
+) -> Vector6<f64> {
+    let h = ws
+        .locked
+        .as_ref()
+        .expect("object_twist_prepared after prepare_configuration");
     let (mut p, mut l) = (Vector3::zeros(), Vector3::zeros());
     for j in 0..sys.dof() {
         let (pj, lj) = joint_momentum(sys, kin, ws, j);
@@ -241,7 +275,7 @@ pub fn object_twist(
         l += lj * qdot[j];
     }
     let (v, w) = h.solve(&p, &l);
-    Ok(Vector6::new(-v.x, -v.y, -v.z, -w.x, -w.y, -w.z))
+    Vector6::new(-v.x, -v.y, -v.z, -w.x, -w.y, -w.z)
 }
 
 /// The object twist `(v0, w0)` predicted for the joint rates `qdot` ([`object_twist`]).

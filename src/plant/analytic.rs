@@ -3,15 +3,26 @@
 //! momentum conservation, `(v0, w0) = -H_s^-1 H_m qdot` (Eq. 4), with a fourth-order
 //! Runge-Kutta-Munthe-Kaas step on SO(3) for the attitude (kept a unit quaternion by
 //! construction) and classical RK4 for the object's centre of mass.
+//!
+//! The map of Eq. 4 is invariant under translation and covariant under rotation: the twist at
+//! attitude `R` is `R` times the twist evaluated with the object frame at the identity (the
+//! object-frame twist), which depends on the joint coordinates alone. So the twist is evaluated
+//! once per distinct joint configuration of a step (the start, the middle, shared by the second
+//! and third stages, and the end, which is the next step's start while the rates are held):
+//! `1 + 2 substeps` evaluations per sample instead of `4 substeps`, the kinematics of the first
+//! reused from the previous sample's end. The covariance is what the suite's
+//! `gjm_is_covariant_under_rigid_motion_of_the_scene` checks.
 
 use super::{registry, Plant, PlantError, Readings};
-use crate::algorithms::gjm::{object_twist, GjmWorkspace};
+use crate::algorithms::gjm::{
+    object_twist, object_twist_prepared, prepare_configuration, GjmWorkspace,
+};
 use crate::algorithms::kinematics::{body_twists, forward_kinematics, Kinematics};
 use crate::algorithms::momentum::total_momentum;
 use crate::model::System;
 use crate::se3::{dexp_inv, exp};
 use crate::state::{State, Twist};
-use nalgebra::{DVector, Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
+use nalgebra::{DVector, Isometry3, Point3, Translation3, Vector3};
 
 /// Settings of the analytic plant.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
@@ -42,6 +53,12 @@ pub struct AnalyticPlant {
     /// Joint coordinates at the middle and the end of a step.
     q_half: DVector<f64>,
     q_end: DVector<f64>,
+    /// The object-frame twist at `state.q` for the held rates, when known: the last step's end
+    /// stage. Cleared whenever the rates change.
+    start_twist: Option<(Vector3<f64>, Vector3<f64>)>,
+    /// Whether `kin` and `ws` hold the object-frame kinematics and composites of `state.q`
+    /// (the last step's end stage): then a new sample's first stage needs only the new rates.
+    start_prepared: bool,
 }
 
 impl AnalyticPlant {
@@ -59,33 +76,39 @@ impl AnalyticPlant {
             stage: initial.clone(),
             q_half: initial.q.clone(),
             q_end: initial.q.clone(),
+            start_twist: None,
+            start_prepared: false,
         }
     }
 
-    /// The object twist `(v0, w0)` at the attitude `attitude` and the stage's joint
-    /// coordinates (already in `self.stage.q`), for the held joint rates.
-    fn twist_at(
-        &mut self,
-        attitude: &UnitQuaternion<f64>,
-    ) -> Result<(Vector3<f64>, Vector3<f64>), PlantError> {
-        // The map is invariant under translation: evaluate with the object frame at the origin.
-        self.stage.root = Isometry3::from_parts(Translation3::identity(), *attitude);
+    /// The object-frame twist `(v0, w0)` at the stage's joint coordinates (already in
+    /// `self.stage.q`) for the held joint rates: the object frame at the identity, where the
+    /// twist at attitude `R` is `R` times this one.
+    fn object_frame_twist(&mut self) -> Result<(Vector3<f64>, Vector3<f64>), PlantError> {
+        self.stage.root = Isometry3::identity();
         forward_kinematics(&self.sys, &self.stage, &mut self.kin);
-        let tw =
-            object_twist(&self.sys, &self.kin, &self.qdot, &mut self.ws).map_err(|source| {
-                PlantError::Numeric {
-                    plant: registry::ANALYTIC.name,
-                    time: self.time,
-                    source,
-                }
-            })?;
-        Ok((
-            Vector3::new(tw[0], tw[1], tw[2]),
-            Vector3::new(tw[3], tw[4], tw[5]),
-        ))
+        prepare_configuration(&self.sys, &self.kin, &mut self.ws).map_err(|source| {
+            PlantError::Numeric {
+                plant: registry::ANALYTIC.name,
+                time: self.time,
+                source,
+            }
+        })?;
+        Ok(self.prepared_twist())
     }
 
-    /// One RKMK4 step of length `h`.
+    /// The object-frame twist for the held rates at the configuration `kin` and `ws` were
+    /// last prepared for.
+    fn prepared_twist(&self) -> (Vector3<f64>, Vector3<f64>) {
+        let tw = object_twist_prepared(&self.sys, &self.kin, &self.qdot, &self.ws);
+        (
+            Vector3::new(tw[0], tw[1], tw[2]),
+            Vector3::new(tw[3], tw[4], tw[5]),
+        )
+    }
+
+    /// One RKMK4 step of length `h`: the stages' world twists are the object-frame twists at
+    /// the start, middle and end configurations rotated to each stage's attitude.
     fn rk4(&mut self, h: f64) -> Result<(), PlantError> {
         let com_local = self.sys.bodies[0].com;
         let r0 = self.state.root.rotation;
@@ -100,19 +123,32 @@ impl AnalyticPlant {
             self.q_end[j] = q + qd * h;
         }
 
-        self.stage.q.copy_from(&self.state.q);
-        let (v1, w1) = self.twist_at(&r0)?;
+        let (vb1, wb1) = match self.start_twist.take() {
+            Some(tw) => tw,
+            None if self.start_prepared => self.prepared_twist(),
+            None => {
+                self.stage.q.copy_from(&self.state.q);
+                self.object_frame_twist()?
+            }
+        };
+        self.start_prepared = false;
+        let (v1, w1) = (r0 * vb1, r0 * wb1);
         let k1 = w1;
         let u2 = k1 * (0.5 * h);
         self.stage.q.copy_from(&self.q_half);
-        let (v2, w2) = self.twist_at(&(exp(&u2) * r0))?;
+        let (vbh, wbh) = self.object_frame_twist()?;
+        let r2 = exp(&u2) * r0;
+        let (v2, w2) = (r2 * vbh, r2 * wbh);
         let k2 = dexp_inv(&u2, &w2);
         let u3 = k2 * (0.5 * h);
-        let (v3, w3) = self.twist_at(&(exp(&u3) * r0))?;
+        let r3 = exp(&u3) * r0;
+        let (v3, w3) = (r3 * vbh, r3 * wbh);
         let k3 = dexp_inv(&u3, &w3);
         let u4 = k3 * h;
         self.stage.q.copy_from(&self.q_end);
-        let (v4, w4) = self.twist_at(&(exp(&u4) * r0))?;
+        let (vb4, wb4) = self.object_frame_twist()?;
+        let r4 = exp(&u4) * r0;
+        let (v4, w4) = (r4 * vb4, r4 * wb4);
         let k4 = dexp_inv(&u4, &w4);
 
         let rot = exp(&((k1 + 2.0 * k2 + 2.0 * k3 + k4) * (h / 6.0))) * r0;
@@ -120,6 +156,10 @@ impl AnalyticPlant {
         let origin = c - rot * com_local;
         self.state.root = Isometry3::from_parts(Translation3::from(origin), rot);
         self.state.q.copy_from(&self.q_end);
+        // The end configuration is the next step's start: same joint coordinates, same rates
+        // until `apply` changes them.
+        self.start_twist = Some((vb4, wb4));
+        self.start_prepared = true;
         Ok(())
     }
 
@@ -162,6 +202,7 @@ impl Plant for AnalyticPlant {
     fn apply(&mut self, qdot: &DVector<f64>) -> Result<(), PlantError> {
         super::check_rates(self.name(), qdot, self.sys.dof())?;
         self.qdot.copy_from(qdot);
+        self.start_twist = None;
         Ok(())
     }
 
