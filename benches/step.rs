@@ -120,6 +120,7 @@ fn main_job(sc: &Scenario, log: Option<&std::path::Path>) {
             version: String::new(),
             git_revision: String::new(),
             settings: settings_json(sc),
+            display: Default::default(),
         };
         let text = report.to_json().to_string();
         write_job_log(

@@ -65,6 +65,10 @@ pub struct RunArgs {
     /// Do not write the MCAP log.
     #[arg(long, conflicts_with = "log")]
     pub no_log: bool,
+    /// Draw every plant's 3-D scene at its true pose, overlaid, instead of stacking the engines'
+    /// copies above and below the reference along z (display only).
+    #[arg(long, conflicts_with = "no_log")]
+    pub overlay: bool,
     /// No progress bar and no table: only errors (and, with --json, the summary object).
     #[arg(long, short)]
     pub quiet: bool,

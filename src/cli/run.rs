@@ -10,7 +10,7 @@ use super::Outcome;
 use anyhow::{Context, Result};
 use freefloat::analysis::analyze_job;
 use freefloat::output::files::{write_new, OutputSet};
-use freefloat::output::mcap::{write_job_log, LogMeta};
+use freefloat::output::mcap::{write_job_log, DisplayOffsets, LogMeta};
 use freefloat::output::plots::{plot_names, write_plots};
 use freefloat::output::report::Report;
 use freefloat::run::{run_job, Mode, Stop};
@@ -75,6 +75,11 @@ pub fn run(args: RunArgs) -> Result<Outcome> {
             version: env!("CARGO_PKG_VERSION").to_string(),
             git_revision: super::common::REVISION.to_string(),
             settings: report.settings.clone(),
+            display: if args.overlay {
+                DisplayOffsets::Overlay
+            } else {
+                DisplayOffsets::Stacked
+            },
         };
         let staged = files.stage(&path)?;
         let started = std::time::Instant::now();

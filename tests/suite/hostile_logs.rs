@@ -63,6 +63,7 @@ fn write_log(sc: &Scenario, path: &Path) -> Vec<u8> {
         version: env!("CARGO_PKG_VERSION").to_string(),
         git_revision: "test-revision".to_string(),
         settings: settings_json(sc),
+        display: Default::default(),
     };
     log::write_job_log(
         path,

@@ -53,6 +53,7 @@ fn meta(sc: &Scenario) -> LogMeta {
         version: env!("CARGO_PKG_VERSION").to_string(),
         git_revision: "test-revision".to_string(),
         settings: settings_json(sc),
+        display: Default::default(),
     }
 }
 

@@ -1450,6 +1450,7 @@ fn urdf_visuals_reach_the_log_capsules_drawn_meshes_embedded_once() {
         version: "test".into(),
         git_revision: "test".into(),
         settings: serde_json::json!({}),
+        display: Default::default(),
     };
     let log = dir.join("v.mcap");
     write_job_log(

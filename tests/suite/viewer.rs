@@ -35,7 +35,12 @@ fn scratch(name: &str) -> PathBuf {
     dir
 }
 
-fn write_log(sc: &Scenario, job: &Job, path: &std::path::Path) -> Vec<u8> {
+fn write_log(
+    sc: &Scenario,
+    job: &Job,
+    path: &std::path::Path,
+    display: log::DisplayOffsets,
+) -> Vec<u8> {
     let analyses = analyze_job(sc, job);
     let meta = LogMeta {
         scenario: sc.name.clone(),
@@ -43,6 +48,7 @@ fn write_log(sc: &Scenario, job: &Job, path: &std::path::Path) -> Vec<u8> {
         version: "test".into(),
         git_revision: "test".into(),
         settings: serde_json::json!({}),
+        display,
     };
     log::write_job_log(
         path,
@@ -146,7 +152,7 @@ fn layout_uses_current_keys_units_and_the_registry_palette() {
 fn layout_references_only_what_a_fresh_log_has() {
     let (sc, job) = short_ror();
     let dir = scratch("layout");
-    let buf = write_log(&sc, &job, &dir.join("ror.mcap"));
+    let buf = write_log(&sc, &job, &dir.join("ror.mcap"), Default::default());
     let summary = mcap::Summary::read(&buf).unwrap().unwrap();
     let mut schemas: BTreeMap<String, String> = BTreeMap::new();
     for c in summary.channels.values() {
@@ -224,7 +230,7 @@ fn layout_references_only_what_a_fresh_log_has() {
 fn display_frames_come_first_and_shift_only_the_scene() {
     let (sc, job) = short_ror();
     let dir = scratch("display");
-    let buf = write_log(&sc, &job, &dir.join("ror.mcap"));
+    let buf = write_log(&sc, &job, &dir.join("ror.mcap"), Default::default());
     let mut first = None;
     let mut offsets: Option<BTreeMap<String, [f64; 3]>> = None;
     let mut checked = 0;
@@ -304,6 +310,60 @@ fn display_frames_come_first_and_shift_only_the_scene() {
         "engines above and below: {mb:?} {im:?}"
     );
     assert!(o.contains_key(log::VIEW_FRAME));
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+/// `run --overlay`: every copy at its true pose (all display frames at the origin), and the
+/// log otherwise the stacked one: the same channels and the same bytes on every channel but
+/// the scenes and the display frames.
+#[test]
+fn overlay_draws_every_copy_at_its_true_pose_and_changes_nothing_else() {
+    let (sc, job) = short_ror();
+    let dir = scratch("overlay");
+    let stacked = write_log(&sc, &job, &dir.join("s.mcap"), log::DisplayOffsets::Stacked);
+    let overlay = write_log(&sc, &job, &dir.join("o.mcap"), log::DisplayOffsets::Overlay);
+    let by_topic = |buf: &[u8]| {
+        let mut m: BTreeMap<String, Vec<Vec<u8>>> = BTreeMap::new();
+        for msg in mcap::MessageStream::new(buf).unwrap() {
+            let msg = msg.unwrap();
+            m.entry(msg.channel.topic.clone())
+                .or_default()
+                .push(msg.data.to_vec());
+        }
+        m
+    };
+    let (s, o) = (by_topic(&stacked), by_topic(&overlay));
+    assert_eq!(
+        s.keys().collect::<Vec<_>>(),
+        o.keys().collect::<Vec<_>>(),
+        "the same channels"
+    );
+    for (topic, msgs) in &o {
+        if topic == log::DISPLAY_TOPIC {
+            for m in msgs {
+                for t in FrameTransforms::decode(&m[..]).unwrap().transforms {
+                    if t.child_frame_id == log::VIEW_FRAME {
+                        continue;
+                    }
+                    let v = t.translation.unwrap_or_default();
+                    assert_eq!([v.x, v.y, v.z], [0.0; 3], "{}", t.child_frame_id);
+                }
+            }
+        } else if topic.ends_with("/scene") {
+            let su = SceneUpdate::decode(&msgs[0][..]).unwrap();
+            let md: BTreeMap<&str, &str> = su.entities[0]
+                .metadata
+                .iter()
+                .map(|kv| (kv.key.as_str(), kv.value.as_str()))
+                .collect();
+            assert_eq!(md["display_offset_m"], "0 0 0", "{topic}");
+        } else {
+            assert!(
+                &s[topic] == msgs,
+                "{topic} differs between the display modes"
+            );
+        }
+    }
     std::fs::remove_dir_all(&dir).ok();
 }
 

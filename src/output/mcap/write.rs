@@ -52,6 +52,9 @@ pub struct LogMeta {
     pub git_revision: String,
     /// Settings that shaped the run, stored as a JSON string.
     pub settings: serde_json::Value,
+    /// How the sources' scenes are placed in the 3-D view (display only: never the states,
+    /// the transforms or the figures).
+    pub display: DisplayOffsets,
 }
 
 /// Topic of the display frames: `world` -> `display/<source>` for every source and `world` ->
@@ -575,7 +578,7 @@ impl McapLog {
 
         let log = McapLog {
             display,
-            display_mode: DisplayOffsets::default(),
+            display_mode: meta.display,
             offsets: None,
             _ctx: ctx,
             writer: Some(writer),
@@ -705,12 +708,18 @@ impl McapLog {
                 self.display_mode
             };
             let offsets = display_offsets(&self.sources, &lo, &hi, mode);
-            // Labels above the far side of each copy, clear of the copy above it on screen.
+            // Labels above the far side of each copy, clear of the copy above it on screen;
+            // overlaid copies share one place, so their labels are stacked there instead.
             let mut at = self.kin.pose[0].translation.vector;
             at.y = hi.y;
-            let top = hi.z + 0.05 * (hi - lo).max();
+            let size = (hi - lo).max();
+            let top = hi.z + 0.05 * size;
             for (i, (log, offset)) in self.logs.iter_mut().zip(&offsets).enumerate() {
-                log.describe_offset(self.sources[i], i == 0, offset, &at, top);
+                let lift = match mode {
+                    DisplayOffsets::Overlay => i as f64 * 0.1 * size,
+                    DisplayOffsets::Stacked => 0.0,
+                };
+                log.describe_offset(self.sources[i], i == 0, offset, &at, top + lift);
             }
             for (tf, offset) in self.display.1.transforms.iter_mut().zip(&offsets) {
                 tf.translation = Some(fg_vec(offset));
