@@ -1,14 +1,7 @@
 //! The process boundary: what a user sees and the exit codes.
 
-use std::process::{Command, Output};
-
-fn freefloat(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_freefloat"))
-        .args(args)
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .output()
-        .expect("freefloat runs")
-}
+use crate::support::freefloat;
+use std::process::Command;
 
 #[test]
 fn jacobian_json_is_one_object_with_the_documented_fields() {

@@ -2,25 +2,12 @@
 //! a clear error naming the file, the field and the rule, a non-zero exit, and nothing written;
 //! or, for a run that succeeds, in a complete and consistent set of outputs.
 
+use crate::support::{self, bin, freefloat};
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output, Stdio};
+use std::process::{Command, Stdio};
 
-fn bin() -> Command {
-    let mut c = Command::new(env!("CARGO_BIN_EXE_freefloat"));
-    c.current_dir(env!("CARGO_MANIFEST_DIR"));
-    c
-}
-
-fn freefloat(args: &[&str]) -> Output {
-    bin().args(args).output().expect("freefloat runs")
-}
-
-/// A fresh, empty folder.
 fn scratch(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("freefloat-hostile-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
+    support::scratch("hostile", name)
 }
 
 /// Every entry of `dir` (hidden ones included), sorted.

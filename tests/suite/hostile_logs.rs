@@ -21,7 +21,7 @@
 //! the bombs decompressed 516 GB in all, never past a file's budget); all 595,280 single-bit
 //! flips of the short log refused, in 123 s.
 
-use crate::support::{preset, Rng};
+use crate::support::{self, preset, Rng};
 use freefloat::analysis::analyze_job;
 use freefloat::output::mcap::scan::{
     self, crc::crc32, decompression_budget, Damage, ScanStats, DECOMPRESSION_FLOOR,
@@ -39,18 +39,23 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
 
+fn scratch(name: &str) -> PathBuf {
+    support::scratch("hostile_logs", name)
+}
+
+fn freefloat(args: &[&str], stdout: std::process::Stdio) -> std::process::Output {
+    support::bin()
+        .args(args)
+        .stdout(stdout)
+        .output()
+        .expect("freefloat runs")
+}
+
 const MAGIC: &[u8] = mcap::MAGIC;
 const STATE: &str = "/multibody/state";
 
 // ---------------------------------------------------------------------------------------------
 // Logs to damage.
-
-fn scratch(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("freefloat-hostile-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).expect("create scratch folder");
-    dir
-}
 
 /// Runs `sc` (analytic + multibody, closed loop) and writes its log with the library's writer.
 fn write_log(sc: &Scenario, path: &Path) -> Vec<u8> {
@@ -753,14 +758,6 @@ fn random_bytes_are_not_an_mcap_file() {
 
 // ---------------------------------------------------------------------------------------------
 // The process boundary.
-
-fn freefloat(args: &[&str], stdout: std::process::Stdio) -> std::process::Output {
-    std::process::Command::new(env!("CARGO_BIN_EXE_freefloat"))
-        .args(args)
-        .stdout(stdout)
-        .output()
-        .expect("freefloat runs")
-}
 
 /// A damaged log exits 1 with the error on stderr and nothing on stdout; a log cut short exits
 /// 0 with the rows of its complete chunks and a warning on stderr (CSV) or in the summary.

@@ -4,6 +4,7 @@
 //! Set `FREEFLOAT_KEEP_LOG=/some/file.mcap` to keep a copy of the round-trip log (for the
 //! Python check `validation/read_mcap.py` and the viewer layout).
 
+use crate::support;
 use crate::support::preset;
 use foxglove::messages::{FrameTransforms, SceneUpdate};
 use freefloat::analysis::{analyze_job, FigureId, PlantAnalysis, Stats};
@@ -21,20 +22,16 @@ use prost::Message as _;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
+fn scratch(name: &str) -> PathBuf {
+    support::scratch("logs", name)
+}
+
 /// A 50-sample run (0.5 s at T = 10 ms) with a cheap engine.
 fn short() -> Scenario {
     preset(
         "ro",
         &["task.duration=0.5", "task.hold=0.0", "engine.substeps=4"],
     )
-}
-
-/// A fresh, empty folder of its own under the system's temp dir.
-fn scratch(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("freefloat-logs-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).expect("create scratch folder");
-    dir
 }
 
 fn entries(dir: &Path) -> Vec<String> {

@@ -6,6 +6,36 @@ use freefloat::analysis::{analyze, Figures};
 use freefloat::run::Trajectory;
 use freefloat::scenario::{self, Scenario};
 use nalgebra::{DVector, Vector3};
+use std::path::PathBuf;
+use std::process::{Command, Output};
+
+/// The freefloat binary of this build, run from the package's root (where `validation/` is).
+pub fn bin() -> Command {
+    let mut c = Command::new(env!("CARGO_BIN_EXE_freefloat"));
+    c.current_dir(env!("CARGO_MANIFEST_DIR"));
+    c
+}
+
+/// Runs the binary with `args` to completion, capturing its output.
+pub fn freefloat(args: &[&str]) -> Output {
+    bin().args(args).output().expect("freefloat runs")
+}
+
+/// A path of the system's temporary folder for one test, unique to the test's module, name and
+/// process, with nothing at it (for tests that check what a command creates).
+pub fn fresh_path(module: &str, name: &str) -> PathBuf {
+    let dir =
+        std::env::temp_dir().join(format!("freefloat-{module}-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    dir
+}
+
+/// An empty scratch folder for one test ([`fresh_path`], created).
+pub fn scratch(module: &str, name: &str) -> PathBuf {
+    let dir = fresh_path(module, name);
+    std::fs::create_dir_all(&dir).expect("create scratch folder");
+    dir
+}
 
 /// The figures of `traj` against `reference` (the reference plant's run under the same drive).
 pub fn figures(sc: &Scenario, reference: &Trajectory, traj: &Trajectory) -> Figures {

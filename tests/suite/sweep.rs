@@ -4,28 +4,18 @@
 //! changes no bit of it; a variant that fails is a row with its error while the others run.
 //! Timings are not tested here: `cargo bench --bench sweep` measures the speed-up.
 
+use crate::support::{self, freefloat};
 use freefloat::run::sweep::{Plan, RandomInitial, Vary, SPREAD_DEG, SPREAD_M};
 use freefloat::scenario::{self, NumberKind};
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
+fn scratch(name: &str) -> PathBuf {
+    support::fresh_path("sweep", name)
+}
+
 /// A short course of the paper's R-O: a variant takes a few milliseconds.
 const SHORT: [&str; 4] = ["--set", "task.duration=0.3", "--set", "task.hold=0.0"];
-
-fn freefloat(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_freefloat"))
-        .args(args)
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .output()
-        .expect("freefloat runs")
-}
-
-/// A folder that does not exist yet.
-fn scratch(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("freefloat-sweep-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    dir
-}
 
 /// Every entry of `dir` (hidden ones included), sorted; none when it does not exist.
 fn entries(dir: &Path) -> Vec<String> {

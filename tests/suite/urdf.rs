@@ -16,6 +16,7 @@
 //! * The log draws URDF visuals (capsules as a cylinder and two spheres, meshes embedded once).
 
 use crate::support::Rng;
+use crate::support::{self, freefloat};
 use freefloat::algorithms::gjm::{conventional_object_map, object_map, GjmWorkspace};
 use freefloat::algorithms::kinematics::{body_twists, Kinematics};
 use freefloat::algorithms::momentum::{momentum_scale, system_com, total_momentum};
@@ -34,7 +35,10 @@ use nalgebra::{
 };
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+
+fn scratch(name: &str) -> PathBuf {
+    support::scratch("urdf", name)
+}
 
 // ---------------------------------------------------------------------------------------------
 // Helpers
@@ -42,22 +46,6 @@ use std::process::{Command, Output};
 
 fn root() -> &'static Path {
     Path::new(env!("CARGO_MANIFEST_DIR"))
-}
-
-/// A fresh, empty folder of its own under the system's temp dir.
-fn scratch(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("freefloat-urdf-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).expect("create scratch folder");
-    dir
-}
-
-fn freefloat(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_freefloat"))
-        .args(args)
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .output()
-        .expect("freefloat runs")
 }
 
 fn shipped(name: &str) -> Scenario {

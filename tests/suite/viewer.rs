@@ -4,6 +4,7 @@
 //! for display only) and the SVG plots (one generic font family, legend samples drawn like
 //! their curves, the palette's colours).
 
+use crate::support;
 use crate::support::preset;
 use foxglove::messages::{FrameTransforms, SceneUpdate};
 use freefloat::analysis::analyze_job;
@@ -18,6 +19,10 @@ use serde_json::Value;
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::PathBuf;
 
+fn scratch(name: &str) -> PathBuf {
+    support::scratch("viewer", name)
+}
+
 const LAYOUT: &str = include_str!("../../validation/foxglove-layout.json");
 
 /// A short R-O-R run on every plant: the log `ror --engine all` writes, in 1.5 s of course.
@@ -26,13 +31,6 @@ fn short_ror() -> (Scenario, Job) {
     let engines: Vec<_> = registry::engines().collect();
     let job = run_job(&sc, &engines, Mode::ClosedLoop, |_, _| Ok(())).unwrap();
     (sc, job)
-}
-
-fn scratch(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("freefloat-viewer-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
 }
 
 fn write_log(
