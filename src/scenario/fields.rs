@@ -5,7 +5,7 @@
 //! `--set` would put it.
 
 use super::format::RawScenario;
-use super::overrides::{apply_override, segments};
+use super::overrides::{apply_override, kind, segments};
 use super::Scenario;
 use crate::model::JointKind;
 use serde::Deserialize;
@@ -79,18 +79,6 @@ fn unit_of(name: &str) -> Option<&'static str> {
         "computation_delay" | "communication_delay" => "samples",
         _ => return None,
     })
-}
-
-/// What a TOML value is, in words.
-fn kind(v: &toml::Value) -> &'static str {
-    match v {
-        toml::Value::String(_) => "a string",
-        toml::Value::Integer(_) | toml::Value::Float(_) => "a number",
-        toml::Value::Boolean(_) => "true or false",
-        toml::Value::Datetime(_) => "a date",
-        toml::Value::Array(_) => "an array",
-        toml::Value::Table(_) => "a table",
-    }
 }
 
 impl Scenario {

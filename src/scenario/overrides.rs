@@ -4,8 +4,9 @@
 
 use super::ScenarioError;
 
-/// What kind of TOML value a field holds, for the rule that an override keeps a field's kind.
-fn kind(v: &toml::Value) -> &'static str {
+/// What kind of TOML value a field holds, in words: for the rule that an override keeps a
+/// field's kind, and for the messages about a field's value.
+pub(super) fn kind(v: &toml::Value) -> &'static str {
     match v {
         toml::Value::String(_) => "a string",
         toml::Value::Integer(_) | toml::Value::Float(_) => "a number",
