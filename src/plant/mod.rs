@@ -26,6 +26,29 @@ pub enum PlantError {
         /// Simulation time \[s\].
         time: f64,
     },
+    /// The state is finite but beyond the model's length limit: the plant's integration blew
+    /// up (a free-floating system's centre of mass stays where it starts, so no run of a valid
+    /// model gets there), and every figure derived from it would be round-off of huge numbers.
+    #[error(
+        "{plant}: diverged at t = {time:.3} s: {what} is {value:.3e} {unit}, beyond the \
+         {limit:e} {unit} the model's lengths are bounded by (its integration blew up; more \
+         substeps or slower joint rates, e.g. controller.damping > 0, may keep it \
+         stable)"
+    )]
+    Diverged {
+        /// The plant.
+        plant: &'static str,
+        /// Simulation time \[s\].
+        time: f64,
+        /// Which coordinate.
+        what: String,
+        /// Its magnitude.
+        value: f64,
+        /// Its unit.
+        unit: &'static str,
+        /// The bound.
+        limit: f64,
+    },
     /// A numerical failure inside the plant (e.g. a singular momentum matrix).
     #[error("{plant}: at t = {time:.3} s: {source}")]
     Numeric {
@@ -129,16 +152,40 @@ pub(crate) fn check_rates(
     Ok(())
 }
 
-/// Checks that a configuration is finite after a step.
+/// Checks a configuration after a step: finite ([`PlantError::NotFinite`]) and within the
+/// model's length limit ([`PlantError::Diverged`]: the object's origin within
+/// [`MAX_LENGTH`](crate::model::limits::MAX_LENGTH) of the world's, every joint coordinate
+/// within that many metres or radians).
 pub(crate) fn check_state(plant: &'static str, state: &State, time: f64) -> Result<(), PlantError> {
     let ok = state.q.iter().all(|x| x.is_finite())
         && state.root.translation.vector.iter().all(|x| x.is_finite())
         && state.root.rotation.coords.iter().all(|x| x.is_finite());
-    if ok {
-        Ok(())
-    } else {
-        Err(PlantError::NotFinite { plant, time })
+    if !ok {
+        return Err(PlantError::NotFinite { plant, time });
     }
+    let limit = crate::model::limits::MAX_LENGTH;
+    let distance = state.root.translation.vector.norm();
+    if distance > limit {
+        return Err(PlantError::Diverged {
+            plant,
+            time,
+            what: "the object's distance from the origin".into(),
+            value: distance,
+            unit: "m",
+            limit,
+        });
+    }
+    if let Some((j, q)) = state.q.iter().enumerate().find(|(_, q)| q.abs() > limit) {
+        return Err(PlantError::Diverged {
+            plant,
+            time,
+            what: format!("joint coordinate {j}"),
+            value: q.abs(),
+            unit: "m or rad",
+            limit,
+        });
+    }
+    Ok(())
 }
 
 /// A plant's response to a unit-rate probe of one joint (see [`Plant::probe`]).

@@ -4,7 +4,8 @@
 //! * rapier's traps: the hidden damping on every multibody degree of freedom is zeroed (and
 //!   would otherwise cost percents of the angular momentum); velocities set through the
 //!   generalized velocity are what the engine reports; gravity is zero.
-//! * Agreement at the shipped R-O-R settings (128 substeps of T/128): the GJM prediction error,
+//! * Agreement at the shipped R-O-R settings (33 substeps of T/33, kinematic drive): the GJM
+//!   prediction error,
 //!   the engine's momentum drift and the probed Jacobian, each bound justified by the
 //!   convergence study (rapier's integrator is first order in the substep: the figures halve
 //!   with each doubling, see `convergence_is_first_order_and_extrapolates_to_agreement`).
@@ -211,12 +212,13 @@ fn gjm_prediction_error_meets_its_target_on_ror() {
     let (sc, t) = ror_multibody();
     let g = Stats::of(&series(&sc.system, &t[0], &t[1]).gjm.relative);
     println!(
-        "R-O-R multibody, 128 substeps: GJM prediction error median {:.2e}, p95 {:.2e}, max {:.2e}",
+        "R-O-R multibody, 33 substeps: GJM prediction error median {:.2e}, p95 {:.2e}, max {:.2e}",
         g.median, g.p95, g.max
     );
-    // Target of the issue: median <= 1e-5. The convergence study measures 4.7e-6 at 16 substeps,
-    // halving with each doubling: ~6e-7 at 128. The maximum is the hold phase, where the
-    // residual is the momentum the engine accumulated while moving (twist ~1e-4 of its peak).
+    // Target of the issue: median <= 1e-5, met from 8 substeps on and halving with each
+    // doubling (first order): 1.6e-6 at the shipped 33. The maximum (9.1e-5) is the hold phase,
+    // where the residual is the momentum the engine accumulated while moving, divided by a twist
+    // near the floor of 1% of its peak.
     assert!(
         g.median <= 1e-5,
         "median GJM prediction error {:.3e} > 1e-5",
@@ -238,8 +240,8 @@ fn engine_momentum_stays_near_zero_on_ror() {
         f.value(FigureId::RelativeAngularMomentumDrift),
     );
     println!("R-O-R multibody momentum drift: linear {p:.2e}, angular {l:.2e} of their scales (bound 1e-5)");
-    // First order in the substep (4.7e-5 of the scale at 16 substeps, see the convergence study):
-    // 128 substeps bring it to ~6e-6; the bound is the issue's target.
+    // First order in the substep: the shipped 33 substeps are the fewest that meet the issue's
+    // target on R-O-R (angular 9.9e-6; 32 give 1.018e-5), so this bound is the target itself.
     assert!(
         p <= 1e-5 && l <= 1e-5,
         "momentum drift {p:.3e} / {l:.3e} > 1e-5"
@@ -577,4 +579,41 @@ fn plants_reject_malformed_commands_instead_of_panicking() {
         );
         assert!(bad.unwrap_err().to_string().contains("not finite"));
     }
+}
+
+/// A state beyond the model's length limit is a divergence, not a run to go on with: the
+/// analytic and multibody plants both stop at the sample with `Diverged`, naming the object's
+/// distance (a real arm driven at hundreds of rad/s through a singularity made rapier's
+/// integration jump the object to 2.8e19 m, where J* is round-off and the run went on).
+#[test]
+fn a_plant_beyond_the_model_limits_stops_as_diverged() {
+    let sc = preset("ror", &[]);
+    let mut far = sc.initial.clone();
+    far.root.translation.vector.x = 2e9;
+    let rates = DVector::from_element(sc.system.dof(), 0.01);
+    let mut a = AnalyticPlant::new(&sc.system, &far, &sc.plants.analytic);
+    let mut m = MultibodyPlant::new(&sc.system, &sc.initial, &sc.plants.engine).unwrap();
+    m.set_configuration(&far).unwrap();
+    let plants: [&mut dyn Plant; 2] = [&mut a, &mut m];
+    for p in plants {
+        p.apply(&rates).unwrap();
+        let err = p.advance(sc.control.period).unwrap_err();
+        let text = err.to_string();
+        println!("{text}");
+        assert!(
+            matches!(err, freefloat::plant::PlantError::Diverged { value, .. } if value > 1e9),
+            "{}: {err:?}",
+            p.name()
+        );
+        assert!(
+            text.contains("the object's distance from the origin"),
+            "{text}"
+        );
+        assert!(text.contains("t = 0.010 s"), "{text}");
+    }
+    // Just inside the limit is a state like any other.
+    far.root.translation.vector.x = 0.99e9;
+    let mut a = AnalyticPlant::new(&sc.system, &far, &sc.plants.analytic);
+    a.apply(&rates).unwrap();
+    a.advance(sc.control.period).unwrap();
 }

@@ -209,20 +209,17 @@ impl Plant for ImpulsePlant {
         self.time += dt;
         let st = self.state();
         self.last_q = st.q.clone();
-        let ok = st.q.iter().all(|x| x.is_finite())
-            && st.root.translation.vector.iter().all(|x| x.is_finite())
-            && self
-                .body_twists()
-                .iter()
-                .all(|t| t.to_vector().iter().all(|x| x.is_finite()));
-        if ok {
-            Ok(())
-        } else {
-            Err(PlantError::NotFinite {
+        let ok = self
+            .body_twists()
+            .iter()
+            .all(|t| t.to_vector().iter().all(|x| x.is_finite()));
+        if !ok {
+            return Err(PlantError::NotFinite {
                 plant: self.name(),
                 time: self.time,
-            })
+            });
         }
+        crate::plant::check_state(self.name(), &st, self.time)
     }
 
     fn readings(&self) -> Readings {

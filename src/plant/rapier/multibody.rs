@@ -412,17 +412,13 @@ impl Plant for MultibodyPlant {
         self.time += dt;
         let v = self.mb().generalized_velocity();
         let st = self.state();
-        if v.iter().all(|x| x.is_finite())
-            && st.q.iter().all(|x| x.is_finite())
-            && st.root.translation.vector.iter().all(|x| x.is_finite())
-        {
-            Ok(())
-        } else {
-            Err(PlantError::NotFinite {
+        if !v.iter().all(|x| x.is_finite()) {
+            return Err(PlantError::NotFinite {
                 plant: self.name(),
                 time: self.time,
-            })
+            });
         }
+        crate::plant::check_state(self.name(), &st, self.time)
     }
 
     fn readings(&self) -> Readings {
