@@ -14,7 +14,9 @@
 //! * **URDF inertials.** `<inertial><origin xyz rpy>` gives the centre of mass (`xyz`) and the
 //!   orientation `R` (`rpy`) of the frame the tensor is written in; in the link frame the
 //!   tensor about the centre of mass is `R I R^T`. URDF's `ixy`, `ixz`, `iyz` are tensor
-//!   entries (already the negated products of inertia).
+//!   entries (already the negated products of inertia). A link of mass 0 contributes no
+//!   tensor: a non-zero one there (pybullet's fixed-base convention, a frame's placeholder) is
+//!   dropped with a warning, since a body without mass has no rotational inertia either.
 //! * **Merging.** Links joined by `fixed` joints, and by movable joints named in
 //!   [`ImportOptions::lock`] (held at the given value), form one [`Body`]: masses summed, the
 //!   centre of mass combined, tensors rotated into the body frame and moved to the common
@@ -236,7 +238,7 @@ pub fn import(
             .about("grasp_link")
         })?;
     for &l in &tree.order {
-        check_link(&robot.links[l], file)?;
+        check_link(&robot.links[l], file, &mut warnings)?;
     }
     for j in (0..robot.joints.len()).filter(|&j| tree.active_joint[j]) {
         check_joint(&robot.joints[j], file, &mut warnings)?;
@@ -439,10 +441,15 @@ impl Tree {
     }
 }
 
-/// Checks a link's `<inertial>`: finite, mass >= 0, and either massless with a zero tensor or
-/// massive with a positive definite tensor obeying the triangle inequality (the model's
-/// `validate_inertia`, the same tolerances).
-fn check_link(link: &urdf_rs::Link, file: &Path) -> Result<(), UrdfError> {
+/// Checks a link's `<inertial>`: finite, mass >= 0, and either massive with a positive definite
+/// tensor obeying the triangle inequality (the model's `validate_inertia`, the same
+/// tolerances) or massless. A massless link's tensor is not read ([`link_inertia`]): one that
+/// is not zero (pybullet's fixed-base convention, a frame's placeholder) is a warning.
+fn check_link(
+    link: &urdf_rs::Link,
+    file: &Path,
+    warnings: &mut Vec<String>,
+) -> Result<(), UrdfError> {
     let err = |rule: String| {
         UrdfError::new(
             file,
@@ -467,8 +474,11 @@ fn check_link(link: &urdf_rs::Link, file: &Path) -> Result<(), UrdfError> {
     }
     if m == 0.0 {
         if i != Matrix3::zeros() {
-            return Err(err(
-                "<inertia> is not zero but <mass> is 0: a massless link cannot have inertia".into(),
+            warnings.push(format!(
+                "link '{}': <mass> is 0 but <inertia> is not zero (a fixed-base or placeholder \
+                 convention): read as a massless link, its inertia dropped (a body without mass \
+                 has none); give it a mass if it is a body",
+                link.name
             ));
         }
     } else {
@@ -935,7 +945,7 @@ impl Builder<'_> {
             parts.push((
                 inertial.mass.value,
                 frame.translation.vector,
-                r.matrix() * inertia_matrix(&inertial.inertia) * r.matrix().transpose(),
+                r.matrix() * link_inertia(link) * r.matrix().transpose(),
             ));
             for v in &link.visual {
                 if let Some(shape) = self.shape(&v.geometry, &link.name) {
@@ -1087,6 +1097,17 @@ pub fn pose_isometry(p: &urdf_rs::Pose) -> Isometry3<f64> {
 
 fn pose_is_finite(p: &urdf_rs::Pose) -> bool {
     p.xyz.iter().chain(p.rpy.iter()).all(|x| x.is_finite())
+}
+
+/// The inertia tensor a link contributes, about its centre of mass in its `<inertial>` frame:
+/// the URDF's `<inertia>`, or zero for a massless link whatever its `<inertia>` says
+/// ([`check_link`] warns when that is not zero).
+fn link_inertia(link: &urdf_rs::Link) -> Matrix3<f64> {
+    if link.inertial.mass.value == 0.0 {
+        Matrix3::zeros()
+    } else {
+        inertia_matrix(&link.inertial.inertia)
+    }
 }
 
 /// The symmetric tensor of a URDF `<inertia>` (its `ixy`, `ixz`, `iyz` are tensor entries).

@@ -948,6 +948,75 @@ fn a_valid_chain_loads_with_its_coordinates_in_urdf_order() {
     std::fs::remove_dir_all(&dir).ok();
 }
 
+/// A link with `<mass value="0">` and a non-zero `<inertia>` (pybullet's fixed-base
+/// convention; frames such as Franka's `panda_link8` carry such placeholders) is read as a
+/// massless link, with a warning naming the file and the link: the model, and so J*, is bit for
+/// bit the one with the tensor written as zero, on a fixed joint (merged) and on a moving one.
+#[test]
+fn a_massless_link_with_a_placeholder_inertia_is_read_as_massless_with_a_warning() {
+    let dir = scratch("placeholder");
+    let placeholder = |name: &str, izz: &str| {
+        format!(
+            r#"<link name="{name}"><inertial><origin xyz="0 0 0.1"/><mass value="0.0"/>
+               <inertia ixx="0.1" ixy="0" ixz="0" iyy="0.1" iyz="0" izz="{izz}"/></inertial></link>"#
+        )
+    };
+    let zero = |name: &str| {
+        format!(
+            r#"<link name="{name}"><inertial><origin xyz="0 0 0.1"/><mass value="0.0"/>
+               <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/></inertial></link>"#
+        )
+    };
+    // a (massless, the free end) --j1 (revolute)--> b --j2 (prismatic)--> c --f (fixed)--> tip
+    // (massless, merged into c, the grasp link's body).
+    let build = |a: String, tip: String| {
+        let mut parts = chain();
+        parts[0] = a;
+        parts.push(tip);
+        parts.push(joint("f", "fixed", "c", "tip"));
+        robot(&parts)
+    };
+    let with = urdf_scenario(
+        &dir,
+        &build(placeholder("a", "0.2"), placeholder("tip", "0.1")),
+        "",
+    );
+    let sc = Scenario::from_file(&with, &[]).unwrap();
+    let text = sc.warnings.join("\n");
+    println!("{text}");
+    for l in ["a", "tip"] {
+        assert!(
+            text.contains(&format!(
+                "link '{l}': <mass> is 0 but <inertia> is not zero"
+            )),
+            "{text}"
+        );
+    }
+    assert!(
+        text.contains("robot.urdf"),
+        "the warning names the file: {text}"
+    );
+    let dir0 = scratch("placeholder-zero");
+    let without = urdf_scenario(&dir0, &build(zero("a"), zero("tip")), "");
+    let sc0 = Scenario::from_file(&without, &[]).unwrap();
+    assert_eq!(sc.system.bodies.len(), sc0.system.bodies.len());
+    for (b, b0) in sc.system.bodies.iter().zip(&sc0.system.bodies) {
+        assert_eq!(
+            (b.mass, b.com, b.inertia),
+            (b0.mass, b0.com, b0.inertia),
+            "{}",
+            b.name
+        );
+    }
+    let j = |sc: &Scenario| {
+        let mut c = freefloat::control::Controller::new(&sc.system, &sc.control, &sc.initial);
+        c.jacobian_at(&sc.initial).unwrap()
+    };
+    assert_eq!(j(&sc), j(&sc0), "J* with and without the placeholders");
+    std::fs::remove_dir_all(&dir).ok();
+    std::fs::remove_dir_all(&dir0).ok();
+}
+
 /// One bad input: its name, URDF text, extra TOML for its `[[robot]]`, and what the error must
 /// say: the scenario field, the URDF element and fragments of the rule.
 struct ErrorCase {
