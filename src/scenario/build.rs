@@ -265,9 +265,8 @@ fn link_body(link: &RawLink) -> Body {
 /// The initial coordinate of a link's joint in SI, and as written: each kind takes its own key
 /// (`angle_deg` or `offset`, `JointKind::coordinate_key`), and only that one.
 fn initial_coordinate(link: &RawLink, field: &str) -> Result<(f64, f64), FieldError> {
-    let given = [("angle_deg", link.angle_deg), ("offset", link.offset)];
     let own = link.joint.coordinate_key();
-    for (key, value) in given {
+    for (key, value) in link.coordinates_given() {
         if key != own && value.is_some() {
             return Err(FieldError::new(
                 format!("{field}.{key}"),
@@ -279,11 +278,7 @@ fn initial_coordinate(link: &RawLink, field: &str) -> Result<(f64, f64), FieldEr
             ));
         }
     }
-    let written = given
-        .iter()
-        .find(|(key, _)| *key == own)
-        .and_then(|(_, v)| *v)
-        .unwrap_or(0.0);
+    let written = link.written_coordinate().unwrap_or(0.0);
     let q = link.joint.from_user(written);
     if !q.is_finite() {
         return Err(FieldError::new(

@@ -149,10 +149,7 @@ impl Scenario {
             }
             for (l, link) in robot.links.iter().enumerate() {
                 let key = link.joint.coordinate_key();
-                let written = match link.joint {
-                    JointKind::Revolute => link.angle_deg,
-                    JointKind::Prismatic => link.offset,
-                };
+                let written = link.written_coordinate();
                 out.push(CoordinateField {
                     path: format!("robot[{r}].link[{l}].{key}"),
                     kind: link.joint,

@@ -132,6 +132,24 @@ pub struct RawLink {
     pub box_center: Option<[f64; 3]>,
 }
 
+impl RawLink {
+    /// Every initial-coordinate key a link may be written with, and what this one gives for
+    /// each: a joint kind takes its own (`JointKind::coordinate_key`) and no other.
+    pub fn coordinates_given(&self) -> [(&'static str, Option<f64>); 2] {
+        [("angle_deg", self.angle_deg), ("offset", self.offset)]
+    }
+
+    /// The initial coordinate as written under this link's joint kind's own key, if given
+    /// (degrees or metres, the kind's user unit).
+    pub fn written_coordinate(&self) -> Option<f64> {
+        let own = self.joint.coordinate_key();
+        self.coordinates_given()
+            .into_iter()
+            .find(|(key, _)| *key == own)
+            .and_then(|(_, v)| v)
+    }
+}
+
 fn default_kind() -> JointKind {
     JointKind::Revolute
 }
