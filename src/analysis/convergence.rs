@@ -46,6 +46,8 @@ pub struct Level {
     pub gjm_median: f64,
     /// Largest |L| over the run relative to its scale.
     pub angular_momentum_drift: f64,
+    /// Largest |P| over the run relative to its scale.
+    pub linear_momentum_drift: f64,
     /// Wall-clock cost per sample of the engine run \[us\] (indicative; see the benches).
     pub cost_us_per_sample: f64,
 }
@@ -91,6 +93,49 @@ pub struct Convergence {
     pub extrapolated_position: f64,
     /// See `extrapolated_position`; attitude \[deg\].
     pub extrapolated_attitude_deg: f64,
+    /// The fewest substeps per sample that meet the agreement target, extrapolated from the
+    /// two finest levels.
+    pub substeps_for_target: SubstepsForTarget,
+}
+
+/// The agreement targets the shipped substeps were chosen by: the median relative GJM
+/// prediction error and both momentum drifts (relative to their scales) at most 1e-5.
+pub const AGREEMENT_TARGET: f64 = 1e-5;
+
+/// The fewest substeps per sample at which each agreement figure meets [`target`], from its
+/// values `e_c`, `e_f` at the two finest levels (substep lengths `h_c > h_f`): the figure is taken
+/// as `C h^p` with `p = ln(e_c / e_f) / ln(h_c / h_f)` (1 for rapier's first-order integrator),
+/// so `h* = h_f (target / e_f)^(1/p)` and the count is `ceil(T / h*)`. `None` where the figure
+/// does not fall with the substep between those levels (`p < 0.5`) or is zero at both.
+///
+/// [`target`]: SubstepsForTarget::target
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct SubstepsForTarget {
+    /// The bound every figure is to meet (relative).
+    pub target: f64,
+    /// For the median GJM prediction error.
+    pub gjm_median: Option<usize>,
+    /// For the angular momentum drift.
+    pub angular_momentum_drift: Option<usize>,
+    /// For the linear momentum drift.
+    pub linear_momentum_drift: Option<usize>,
+    /// For all three: the largest, or `None` if any is `None`.
+    pub all: Option<usize>,
+}
+
+/// See [`SubstepsForTarget`]: the count for one figure from its two finest levels.
+fn substeps_for(period: f64, coarse: (f64, f64), fine: (f64, f64), target: f64) -> Option<usize> {
+    let ((hc, ec), (hf, ef)) = (coarse, fine);
+    if !(ec > 0.0 && ef > 0.0 && hc > hf && target > 0.0) {
+        // A figure already at zero (or round-off) needs no more substeps than the finest.
+        return (ec == 0.0 && ef == 0.0).then(|| (period / hf).round() as usize);
+    }
+    let p = (ec / ef).ln() / (hc / hf).ln();
+    if !(p >= 0.5 && p.is_finite()) {
+        return None;
+    }
+    let h = hf * (target / ef).powf(1.0 / p);
+    Some(((period / h) - 1e-9).ceil().max(1.0) as usize)
 }
 
 /// The final object difference of `b` against `a`, as `b` minus `a`.
@@ -106,8 +151,8 @@ fn final_difference(sc: &Scenario, a: &Trajectory, b: &Trajectory) -> Divergence
     }
 }
 
-/// The study of `runs`.
-pub fn convergence(sc: &Scenario, runs: &ConvergenceRuns) -> Convergence {
+/// The study of `runs`, with the substeps that meet `target` ([`SubstepsForTarget`]).
+pub fn convergence(sc: &Scenario, runs: &ConvergenceRuns, target: f64) -> Convergence {
     let sys = &sc.system;
     let period = sc.control.period;
     let levels: Vec<Level> = runs
@@ -141,6 +186,7 @@ pub fn convergence(sc: &Scenario, runs: &ConvergenceRuns) -> Convergence {
                 max_joint_angle_error: b.joint_angle_error,
                 gjm_median: Stats::of(&a.series.gjm.relative).median,
                 angular_momentum_drift: a.figures.value(FigureId::RelativeAngularMomentumDrift),
+                linear_momentum_drift: a.figures.value(FigureId::RelativeLinearMomentumDrift),
                 cost_us_per_sample: l.cost_us_per_sample,
             }
         })
@@ -175,6 +221,28 @@ pub fn convergence(sc: &Scenario, runs: &ConvergenceRuns) -> Convergence {
         ep = d0.fixed_rows::<3>(0).norm();
         ea = d0.fixed_rows::<3>(3).norm().to_degrees();
     }
+    let for_target = |f: fn(&Level) -> f64| {
+        let n = levels.len();
+        (n >= 2)
+            .then(|| {
+                let (c, fi) = (&levels[n - 2], &levels[n - 1]);
+                substeps_for(period, (c.h, f(c)), (fi.h, f(fi)), target)
+            })
+            .flatten()
+    };
+    let gjm_median = for_target(|l| l.gjm_median);
+    let angular_momentum_drift = for_target(|l| l.angular_momentum_drift);
+    let linear_momentum_drift = for_target(|l| l.linear_momentum_drift);
+    let all = [gjm_median, angular_momentum_drift, linear_momentum_drift]
+        .into_iter()
+        .try_fold(0, |m, n| n.map(|n| m.max(n)));
+    let substeps_for_target = SubstepsForTarget {
+        target,
+        gjm_median,
+        angular_momentum_drift,
+        linear_momentum_drift,
+        all,
+    };
     Convergence {
         engine: runs.plant.name.to_string(),
         drive: (runs.plant.settings)(&sc.plants)["drive"]
@@ -187,5 +255,6 @@ pub fn convergence(sc: &Scenario, runs: &ConvergenceRuns) -> Convergence {
         orders,
         extrapolated_position: ep,
         extrapolated_attitude_deg: ea,
+        substeps_for_target,
     }
 }

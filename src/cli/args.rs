@@ -114,6 +114,10 @@ pub struct ConvergeArgs {
     /// Substep counts to run, at least two, strictly increasing (e.g. `8,16,32,64`).
     #[arg(long, value_delimiter = ',', default_value = "1,2,4,8,16")]
     pub substeps: Vec<usize>,
+    /// The agreement target (GJM median and both momentum drifts, relative) whose fewest
+    /// substeps the study extrapolates from its two finest levels.
+    #[arg(long, default_value_t = freefloat::analysis::convergence::AGREEMENT_TARGET)]
+    pub target: f64,
     /// Override a scenario field.
     #[arg(long = "set", value_name = "FIELD=VALUE")]
     pub set: Vec<String>,

@@ -29,6 +29,9 @@ pub fn converge(args: ConvergeArgs) -> Result<Outcome> {
             w[1]
         );
     }
+    if !(args.target > 0.0 && args.target.is_finite()) {
+        bail!("--target {}: must be a positive number", args.target);
+    }
     if let Some(&m) = s.iter().find(|&&m| m == 0 || m > MAX_SUBSTEPS) {
         bail!("--substeps {s:?}: {m} substeps per sample is outside 1..={MAX_SUBSTEPS}");
     }
@@ -36,7 +39,7 @@ pub fn converge(args: ConvergeArgs) -> Result<Outcome> {
     for &plant in &args.engine.0 {
         let runs = convergence_runs(&sc, plant, &args.substeps)
             .with_context(|| format!("convergence study of '{}'", sc.name))?;
-        let study = convergence(&sc, &runs);
+        let study = convergence(&sc, &runs, args.target);
         say!(
             "convergence of {} ({} drive) on '{}', T = {} s",
             plant.name,
@@ -132,6 +135,20 @@ pub fn converge(args: ConvergeArgs) -> Result<Outcome> {
                 f.final_attitude_deg
             );
         }
+        let t = &study.substeps_for_target;
+        let show = |n: Option<usize>| n.map_or("does not converge".to_string(), |n| n.to_string());
+        say!(
+            "substeps per sample for <= {:e} (from the two finest levels, e = C h^p):",
+            t.target
+        );
+        say!(
+            "  GJM median {}, angular drift {}, linear drift {}: all {}",
+            show(t.gjm_median),
+            show(t.angular_momentum_drift),
+            show(t.linear_momentum_drift),
+            show(t.all)
+        );
+        say!("  (the replay's figures; check a closed-loop run at that count with --substeps)\n");
         studies.push(study);
     }
     std::fs::create_dir_all(&args.out)?;

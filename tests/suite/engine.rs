@@ -15,7 +15,7 @@ use crate::support::{figures, own_figures};
 use crate::support::{preset, spatial};
 use freefloat::algorithms::gjm::{object_map, GjmWorkspace};
 use freefloat::algorithms::kinematics::Kinematics;
-use freefloat::analysis::convergence::convergence;
+use freefloat::analysis::convergence::{convergence, AGREEMENT_TARGET};
 use freefloat::analysis::plant::{probe_errors, series};
 use freefloat::analysis::{FigureId, Stats};
 use freefloat::plant::analytic::{AnalyticPlant, AnalyticSettings};
@@ -296,7 +296,7 @@ fn closed_loop_engine_reaches_the_task_like_the_analytic_plant() {
 fn kinematic_drive_converges_at_first_order_with_no_floor() {
     let sc = preset("ror", &["engine.drive=\"kinematic\""]);
     let runs = convergence_runs(&sc, &registry::MULTIBODY, &[8, 16, 32, 64, 128]).unwrap();
-    let study = convergence(&sc, &runs);
+    let study = convergence(&sc, &runs, AGREEMENT_TARGET);
     let o = &study.orders;
     let finest = study.levels.last().unwrap();
     println!(
@@ -372,7 +372,7 @@ fn error_budget_of_the_motor_drive_is_mostly_the_drive_and_adds_up() {
         ],
     );
     let runs = convergence_runs(&sc, &registry::MULTIBODY, &[10]).unwrap();
-    let l = &convergence(&sc, &runs).levels[0];
+    let l = &convergence(&sc, &runs, AGREEMENT_TARGET).levels[0];
     println!(
         "motor drive, 1 ms: final {:.3e} m / {:.3e} deg = drive {:.3e} m / {:.3e} deg + \
          integrator {:.3e} m / {:.3e} deg; joints {:.2e} rad off",
@@ -579,6 +579,56 @@ fn plants_reject_malformed_commands_instead_of_panicking() {
         );
         assert!(bad.unwrap_err().to_string().contains("not finite"));
     }
+}
+
+/// The study's substep recommendation: extrapolated from the replay's two finest levels (64 and
+/// 128 substeps) at first order, the fewest substeps for the 1e-5 targets on R-O-R is the
+/// count the closed-loop search found (33: angular drift 9.87e-6, 32 give 1.018e-5), within
+/// one substep, because the replay's rates differ from the closed loop's only by the delays.
+/// A closed-loop run at the recommended count meets every target, and one at 80% of it
+/// misses the angular one: the extrapolation is neither timid nor generous.
+#[test]
+fn the_study_recommends_the_substeps_the_closed_loop_search_found() {
+    let sc = preset("ror", &[]);
+    let runs = convergence_runs(&sc, &registry::MULTIBODY, &[64, 128]).unwrap();
+    let t = convergence(&sc, &runs, AGREEMENT_TARGET).substeps_for_target;
+    println!("R-O-R, substeps for 1e-5 from 64/128: {t:?}");
+    let n = t.all.expect("every figure converges");
+    assert_eq!(
+        Some(n),
+        t.angular_momentum_drift,
+        "the angular drift decides"
+    );
+    assert!(
+        (32..=34).contains(&n),
+        "recommended {n}, closed-loop search 33"
+    );
+    let closed = |substeps: usize| {
+        let sc = preset("ror", &[&format!("engine.substeps={substeps}")]);
+        let t = freefloat::run::run_job(
+            &sc,
+            &[&registry::MULTIBODY],
+            freefloat::run::Mode::ClosedLoop,
+            |_, _| Ok(()),
+        )
+        .unwrap();
+        let f = figures(&sc, &t.trajectories[0], &t.trajectories[1]);
+        (
+            f.value(FigureId::GjmPredictionErrorMedian),
+            f.value(FigureId::RelativeAngularMomentumDrift),
+            f.value(FigureId::RelativeLinearMomentumDrift),
+        )
+    };
+    let (g, l, p) = closed(n);
+    println!("closed loop at {n}: GJM median {g:.3e}, drifts {l:.3e} / {p:.3e}");
+    assert!(g <= 1e-5 && l <= 1e-5 && p <= 1e-5);
+    let fewer = n * 4 / 5;
+    let (_, l, _) = closed(fewer);
+    println!("closed loop at {fewer}: angular drift {l:.3e}");
+    assert!(
+        l > 1e-5,
+        "{fewer} substeps already meet the target: {l:.3e}"
+    );
 }
 
 /// A state beyond the model's length limit is a divergence, not a run to go on with: the
