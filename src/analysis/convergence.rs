@@ -3,7 +3,7 @@
 //! order of each, and the extrapolation to a zero substep. Agreement that improves at the
 //! integrator's order says the mismatch is discretisation, not a wrong Jacobian.
 
-use super::figure::FigureId;
+use super::figure::{FigureId, Figures};
 use super::metrics::Divergence;
 use super::plant::{analyze, Budget};
 use super::stats::{fitted_order, Stats};
@@ -101,6 +101,24 @@ pub struct Convergence {
 /// The agreement targets the shipped substeps were chosen by: the median relative GJM
 /// prediction error and both momentum drifts (relative to their scales) at most 1e-5.
 pub const AGREEMENT_TARGET: f64 = 1e-5;
+
+/// The agreement figures of an engine plant's `figures` that exceed `target`, with their
+/// values: the median GJM prediction error and the two relative momentum drifts (the figures
+/// [`AGREEMENT_TARGET`] sizes the substeps by). Empty when the engine meets the target.
+pub fn short_of_target(figures: &Figures, target: f64) -> Vec<(FigureId, f64)> {
+    [
+        FigureId::GjmPredictionErrorMedian,
+        FigureId::RelativeAngularMomentumDrift,
+        FigureId::RelativeLinearMomentumDrift,
+    ]
+    .into_iter()
+    .filter_map(|id| {
+        let v = figures.value(id);
+        // NaN counts as short: a figure that could not be computed meets nothing.
+        (v.is_nan() || v > target).then_some((id, v))
+    })
+    .collect()
+}
 
 /// The fewest substeps per sample at which each agreement figure meets [`target`], from its
 /// values `e_c`, `e_f` at the two finest levels (substep lengths `h_c > h_f`): the figure is taken

@@ -4,15 +4,17 @@
 
 use super::args::RunArgs;
 use super::common::{
-    install_interrupt, interrupted, load, print, progress_bar, width, Interrupted,
+    install_interrupt, interrupted, load, print, progress_bar, width, wrap, Interrupted,
 };
 use super::Outcome;
 use anyhow::{Context, Result};
 use freefloat::analysis::analyze_job;
+use freefloat::analysis::convergence::{short_of_target, AGREEMENT_TARGET};
 use freefloat::output::files::{write_new, OutputSet};
 use freefloat::output::mcap::{write_job_log, DisplayOffsets, LogMeta};
 use freefloat::output::plots::{plot_names, write_plots};
 use freefloat::output::report::Report;
+use freefloat::plant::Role;
 use freefloat::run::{run_job, Mode, Stop};
 use std::fmt::Write as _;
 
@@ -116,6 +118,39 @@ pub fn run(args: RunArgs) -> Result<Outcome> {
     }
     let written = files.commit()?;
 
+    // Engines whose agreement figures exceed the target the shipped substeps were chosen by.
+    let notes: Vec<String> = job
+        .trajectories
+        .iter()
+        .zip(&analyses)
+        .filter(|(t, _)| t.plant.role == Role::Engine)
+        .filter_map(|(t, a)| {
+            let short = short_of_target(&a.figures, AGREEMENT_TARGET);
+            (!short.is_empty()).then(|| {
+                let list: Vec<String> = short
+                    .iter()
+                    .map(|(id, v)| format!("{} {v:.2e}", id.name()))
+                    .collect();
+                format!(
+                    "{}: {} above the {AGREEMENT_TARGET:e} agreement target at {} substeps; \
+                     `freefloat converge {spec} --engine {} --substeps {},{}`{} says how many \
+                     this system needs",
+                    t.name(),
+                    list.join(", "),
+                    sc.plants.engine.substeps,
+                    t.name(),
+                    sc.plants.engine.substeps,
+                    2 * sc.plants.engine.substeps,
+                    if args.set.is_empty() {
+                        ""
+                    } else {
+                        " (with the same --set)"
+                    }
+                )
+            })
+        })
+        .collect();
+
     // The summary, last.
     if args.json {
         let headline: serde_json::Map<String, serde_json::Value> = report
@@ -143,6 +178,7 @@ pub fn run(args: RunArgs) -> Result<Outcome> {
             "wall_time_s": job.wall_time,
             "files": written,
             "headline": headline,
+            "notes": notes,
         });
         print(&(serde_json::to_string(&summary)? + "\n"))?;
         return Ok(Outcome::Success);
@@ -180,6 +216,12 @@ pub fn run(args: RunArgs) -> Result<Outcome> {
     }
     writeln!(s)?;
     s.push_str(&report.table(width()));
+    if !notes.is_empty() {
+        writeln!(s)?;
+    }
+    for n in &notes {
+        s.push_str(&wrap(&format!("note: {n}"), width(), 6));
+    }
     writeln!(s, "\nreport: {}", json_path.display())?;
     if let Some((path, mb, secs)) = log_note {
         writeln!(

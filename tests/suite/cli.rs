@@ -422,3 +422,58 @@ fn the_command_line_fits_80_columns_and_says_what_it_means() {
     }
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// A run whose engine misses the 1e-5 agreement target (R-O at the shipped 33 substeps: the
+/// multibody's drifts 1.4e-5 and 2.9e-5) says so after the table, within 80 columns, naming the
+/// figures and the `converge` command that sizes the substeps; `--json` carries the same note;
+/// a run that meets it (R-O-R) has none.
+#[test]
+fn a_run_short_of_the_agreement_target_says_so_and_how_to_fix_it() {
+    let dir = std::env::temp_dir().join(format!("freefloat-notes-{}", std::process::id()));
+    let d = dir.to_str().unwrap();
+    let run = |scenario: &str, json: bool| {
+        let mut args = vec!["run", scenario, "--out", d, "--no-log", "--no-plots"];
+        if json {
+            args.push("--json");
+        }
+        let out = Command::new(env!("CARGO_BIN_EXE_freefloat"))
+            .args(&args)
+            .env("COLUMNS", "80")
+            .current_dir(env!("CARGO_MANIFEST_DIR"))
+            .output()
+            .unwrap();
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        String::from_utf8(out.stdout).unwrap()
+    };
+    let text = run("ro", false);
+    let note = &text[text.find("note: ").expect("a note after the table")..];
+    println!("{note}");
+    for want in [
+        "multibody:",
+        "relative_angular_momentum_drift 1.42e-5",
+        "relative_linear_momentum_drift 2.86e-5",
+        "1e-5 agreement target at 33 substeps",
+        "freefloat converge ro --engine multibody --substeps 33,66",
+    ] {
+        assert!(
+            note.replace('\n', " ").replace("      ", "").contains(want),
+            "{want}: {note}"
+        );
+    }
+    assert!(text
+        .lines()
+        .all(|l| l.chars().count() <= 80 || l.starts_with("report:")));
+    let v: serde_json::Value = serde_json::from_str(&run("ro", true)).unwrap();
+    let notes = v["notes"].as_array().expect("notes");
+    assert_eq!(notes.len(), 1, "{notes:?}");
+    assert!(notes[0].as_str().unwrap().starts_with("multibody: "));
+    assert!(
+        !run("ror", false).contains("note: "),
+        "R-O-R meets the target"
+    );
+    std::fs::remove_dir_all(&dir).ok();
+}
