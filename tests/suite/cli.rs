@@ -1,6 +1,6 @@
 //! The process boundary: what a user sees and the exit codes.
 
-use crate::support::freefloat;
+use crate::support::{self, freefloat};
 use std::process::Command;
 
 #[test]
@@ -338,25 +338,27 @@ fn a_reader_that_closes_early_loses_no_output() {
     std::fs::remove_dir_all(&dir).ok();
 }
 
+/// Runs the binary with `args` in an 80-column terminal (`COLUMNS=80`); it must succeed, and
+/// its standard output is returned.
+fn at80(args: &[&str]) -> String {
+    let out = support::bin()
+        .args(args)
+        .env("COLUMNS", "80")
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{args:?}: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    String::from_utf8(out.stdout).unwrap()
+}
+
 /// Issue 14: the CLI fits 80 columns (the run's table, check's table, J*), `--quiet` prints
 /// nothing, `--json` prints one object, `converge` refuses levels that cannot give an order,
 /// a mistyped command gets a suggestion, and help text carries no escapes.
 #[test]
 fn the_command_line_fits_80_columns_and_says_what_it_means() {
-    let at80 = |args: &[&str]| {
-        let out = Command::new(env!("CARGO_BIN_EXE_freefloat"))
-            .args(args)
-            .env("COLUMNS", "80")
-            .current_dir(env!("CARGO_MANIFEST_DIR"))
-            .output()
-            .unwrap();
-        assert!(
-            out.status.success(),
-            "{args:?}: {}",
-            String::from_utf8_lossy(&out.stderr)
-        );
-        String::from_utf8(out.stdout).unwrap()
-    };
     let dir = std::env::temp_dir().join(format!("freefloat-cols-{}", std::process::id()));
     let d = dir.to_str().unwrap();
     for args in [
@@ -436,18 +438,7 @@ fn a_run_short_of_the_agreement_target_says_so_and_how_to_fix_it() {
         if json {
             args.push("--json");
         }
-        let out = Command::new(env!("CARGO_BIN_EXE_freefloat"))
-            .args(&args)
-            .env("COLUMNS", "80")
-            .current_dir(env!("CARGO_MANIFEST_DIR"))
-            .output()
-            .unwrap();
-        assert!(
-            out.status.success(),
-            "{}",
-            String::from_utf8_lossy(&out.stderr)
-        );
-        String::from_utf8(out.stdout).unwrap()
+        at80(&args)
     };
     let text = run("ro", false);
     let note = &text[text.find("note: ").expect("a note after the table")..];
