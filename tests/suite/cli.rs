@@ -137,8 +137,9 @@ fn check_without_a_baseline_is_an_error_not_a_regression() {
 #[test]
 fn ctrl_c_stops_a_run_with_exit_130_and_leaves_no_log() {
     let dir = std::env::temp_dir().join(format!("freefloat-sigint-{}", std::process::id()));
-    let child = Command::new(env!("CARGO_BIN_EXE_freefloat"))
-        .args([
+    // The run takes several seconds; interrupt it while it simulates.
+    let out = support::signalled(
+        &[
             "run",
             "ror",
             "--engine",
@@ -148,30 +149,14 @@ fn ctrl_c_stops_a_run_with_exit_130_and_leaves_no_log() {
             "task.hold=300",
             "--out",
             dir.to_str().unwrap(),
-        ])
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .stdout(std::process::Stdio::piped())
-        .stderr(std::process::Stdio::piped())
-        .spawn()
-        .unwrap();
-    // The run takes several seconds; interrupt it while it simulates.
-    std::thread::sleep(std::time::Duration::from_millis(1500));
-    let status = Command::new("kill")
-        .args(["-INT", &child.id().to_string()])
-        .status()
-        .unwrap();
-    assert!(status.success());
-    let out = child.wait_with_output().unwrap();
+        ],
+        "-INT",
+        1500,
+    );
     let err = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(130), "stderr: {err}");
     assert!(err.contains("interrupted"), "{err}");
-    let left: Vec<String> = std::fs::read_dir(&dir)
-        .map(|d| {
-            d.filter_map(|e| e.ok())
-                .map(|e| e.file_name().to_string_lossy().into_owned())
-                .collect()
-        })
-        .unwrap_or_default();
+    let left = support::entries(&dir);
     assert!(
         left.iter().all(|f| !f.contains("mcap")),
         "files left behind: {left:?}"

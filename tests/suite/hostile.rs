@@ -2,25 +2,12 @@
 //! a clear error naming the file, the field and the rule, a non-zero exit, and nothing written;
 //! or, for a run that succeeds, in a complete and consistent set of outputs.
 
-use crate::support::{self, bin, freefloat};
+use crate::support::{self, bin, entries, freefloat, signalled};
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 
 fn scratch(name: &str) -> PathBuf {
     support::scratch("hostile", name)
-}
-
-/// Every entry of `dir` (hidden ones included), sorted.
-fn entries(dir: &Path) -> Vec<String> {
-    let mut v: Vec<String> = std::fs::read_dir(dir)
-        .map(|d| {
-            d.filter_map(|e| e.ok())
-                .map(|e| e.file_name().to_string_lossy().into_owned())
-                .collect()
-        })
-        .unwrap_or_default();
-    v.sort();
-    v
 }
 
 /// A short run of the paper's R-O, quick enough for many processes.
@@ -191,21 +178,10 @@ fn signals_leave_no_output_and_a_killed_runs_leftovers_are_swept() {
         "task.hold=300",
         "--out",
     ];
+    let mut long = long.to_vec();
+    long.push(out.to_str().unwrap());
     for signal in ["-TERM", "-HUP", "-INT"] {
-        let child = bin()
-            .args(long)
-            .arg(&out)
-            .stdout(Stdio::piped())
-            .stderr(Stdio::piped())
-            .spawn()
-            .unwrap();
-        std::thread::sleep(std::time::Duration::from_millis(1200));
-        assert!(Command::new("kill")
-            .args([signal, &child.id().to_string()])
-            .status()
-            .unwrap()
-            .success());
-        let r = child.wait_with_output().unwrap();
+        let r = signalled(&long, signal, 1200);
         let err = String::from_utf8_lossy(&r.stderr);
         println!("kill {signal}: exit {:?}, {}", r.status.code(), err.trim());
         assert_eq!(r.status.code(), Some(130), "{signal}: {err}");

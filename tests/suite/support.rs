@@ -6,7 +6,7 @@ use freefloat::analysis::{analyze, Figures};
 use freefloat::run::Trajectory;
 use freefloat::scenario::{self, Scenario};
 use nalgebra::{DVector, Vector3};
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
 /// The freefloat binary of this build, run from the package's root (where `validation/` is).
@@ -19,6 +19,38 @@ pub fn bin() -> Command {
 /// Runs the binary with `args` to completion, capturing its output.
 pub fn freefloat(args: &[&str]) -> Output {
     bin().args(args).output().expect("freefloat runs")
+}
+
+/// Starts the binary with `args`, sends it `signal` (`-INT`, `-TERM`, ...) after `after_ms`
+/// milliseconds, and waits for it to exit, its output captured.
+#[cfg(unix)]
+pub fn signalled(args: &[&str], signal: &str, after_ms: u64) -> Output {
+    let child = bin()
+        .args(args)
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .expect("freefloat starts");
+    std::thread::sleep(std::time::Duration::from_millis(after_ms));
+    assert!(Command::new("kill")
+        .args([signal, &child.id().to_string()])
+        .status()
+        .expect("kill runs")
+        .success());
+    child.wait_with_output().expect("freefloat exits")
+}
+
+/// Every entry of `dir` (hidden ones included), sorted; none when it does not exist.
+pub fn entries(dir: &Path) -> Vec<String> {
+    let mut v: Vec<String> = std::fs::read_dir(dir)
+        .map(|d| {
+            d.filter_map(|e| e.ok())
+                .map(|e| e.file_name().to_string_lossy().into_owned())
+                .collect()
+        })
+        .unwrap_or_default();
+    v.sort();
+    v
 }
 
 /// A path of the system's temporary folder for one test, unique to the test's module, name and

@@ -4,11 +4,11 @@
 //! changes no bit of it; a variant that fails is a row with its error while the others run.
 //! Timings are not tested here: `cargo bench --bench sweep` measures the speed-up.
 
-use crate::support::{self, freefloat};
+use crate::support::{self, entries, freefloat};
 use freefloat::run::sweep::{Plan, RandomInitial, Vary, SPREAD_DEG, SPREAD_M};
 use freefloat::scenario::{self, NumberKind};
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::Output;
 
 fn scratch(name: &str) -> PathBuf {
     support::fresh_path("sweep", name)
@@ -16,19 +16,6 @@ fn scratch(name: &str) -> PathBuf {
 
 /// A short course of the paper's R-O: a variant takes a few milliseconds.
 const SHORT: [&str; 4] = ["--set", "task.duration=0.3", "--set", "task.hold=0.0"];
-
-/// Every entry of `dir` (hidden ones included), sorted; none when it does not exist.
-fn entries(dir: &Path) -> Vec<String> {
-    let mut v: Vec<String> = std::fs::read_dir(dir)
-        .map(|d| {
-            d.filter_map(|e| e.ok())
-                .map(|e| e.file_name().to_string_lossy().into_owned())
-                .collect()
-        })
-        .unwrap_or_default();
-    v.sort();
-    v
-}
 
 /// A sweep of the short R-O course into `out`, with `args` after the scenario.
 fn sweep(out: &Path, args: &[&str]) -> Output {
@@ -450,8 +437,9 @@ fn a_failing_variant_is_reported_and_the_others_still_run() {
 #[test]
 fn ctrl_c_stops_a_sweep_with_exit_130_and_writes_nothing() {
     let out = scratch("sigint");
-    let child = Command::new(env!("CARGO_BIN_EXE_freefloat"))
-        .args([
+    // Each variant takes minutes; interrupt while they run.
+    let r = support::signalled(
+        &[
             "sweep",
             "ror",
             "--vary",
@@ -459,21 +447,11 @@ fn ctrl_c_stops_a_sweep_with_exit_130_and_writes_nothing() {
             "--set",
             "task.hold=300",
             "--out",
-        ])
-        .arg(&out)
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .stdout(std::process::Stdio::piped())
-        .stderr(std::process::Stdio::piped())
-        .spawn()
-        .unwrap();
-    // Each variant takes minutes; interrupt while they run.
-    std::thread::sleep(std::time::Duration::from_millis(1500));
-    assert!(Command::new("kill")
-        .args(["-INT", &child.id().to_string()])
-        .status()
-        .unwrap()
-        .success());
-    let r = child.wait_with_output().unwrap();
+            out.to_str().unwrap(),
+        ],
+        "-INT",
+        1500,
+    );
     let err = String::from_utf8_lossy(&r.stderr);
     println!("exit {:?}: {}", r.status.code(), err.trim());
     assert_eq!(r.status.code(), Some(130), "{err}");
