@@ -27,8 +27,8 @@ use freefloat::output::mcap::scan::{
     self, crc::crc32, decompression_budget, Damage, ScanStats, DECOMPRESSION_FLOOR,
     MAX_CHUNK_UNCOMPRESSED,
 };
-use freefloat::output::mcap::{self as log, LogError, LogMeta, Truncation};
-use freefloat::output::report::{settings_json, Report};
+use freefloat::output::mcap::{self as log, LogError, Truncation};
+use freefloat::output::report::Report;
 use freefloat::plant::registry;
 use freefloat::run::{run_job, Mode};
 use freefloat::scenario::Scenario;
@@ -62,14 +62,7 @@ fn write_log(sc: &Scenario, path: &Path) -> Vec<u8> {
     let job = run_job(sc, &[&registry::MULTIBODY], Mode::ClosedLoop, |_, _| Ok(())).unwrap();
     let analyses = analyze_job(sc, &job);
     let report = Report::of(sc, &job, &analyses).to_json().to_string();
-    let meta = LogMeta {
-        scenario: sc.name.clone(),
-        scenario_toml: sc.source.clone(),
-        version: env!("CARGO_PKG_VERSION").to_string(),
-        git_revision: "test-revision".to_string(),
-        settings: settings_json(sc),
-        display: Default::default(),
-    };
+    let meta = support::log_meta(sc, Default::default());
     log::write_job_log(
         path,
         &sc.system,

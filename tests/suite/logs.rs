@@ -4,8 +4,7 @@
 //! Set `FREEFLOAT_KEEP_LOG=/some/file.mcap` to keep a copy of the round-trip log (for the
 //! Python check `validation/read_mcap.py` and the viewer layout).
 
-use crate::support;
-use crate::support::preset;
+use crate::support::{self, preset};
 use foxglove::messages::{FrameTransforms, SceneUpdate};
 use freefloat::analysis::{analyze_job, FigureId, PlantAnalysis, Stats};
 use freefloat::model::Shape;
@@ -44,14 +43,7 @@ fn entries(dir: &Path) -> Vec<String> {
 }
 
 fn meta(sc: &Scenario) -> LogMeta {
-    LogMeta {
-        scenario: sc.name.clone(),
-        scenario_toml: sc.source.clone(),
-        version: env!("CARGO_PKG_VERSION").to_string(),
-        git_revision: "test-revision".to_string(),
-        settings: settings_json(sc),
-        display: Default::default(),
-    }
+    support::log_meta(sc, Default::default())
 }
 
 /// The analytic plant and the multibody, closed loop, analysed.

@@ -3,6 +3,8 @@
 #![allow(dead_code)]
 
 use freefloat::analysis::{analyze, Figures};
+use freefloat::output::mcap::{DisplayOffsets, LogMeta};
+use freefloat::output::report::settings_json;
 use freefloat::run::Trajectory;
 use freefloat::scenario::{self, Scenario};
 use nalgebra::{DVector, Vector3};
@@ -77,6 +79,19 @@ pub fn figures(sc: &Scenario, reference: &Trajectory, traj: &Trajectory) -> Figu
 /// The figures of a run on its own (tracking, momentum, conditioning; divergence zero).
 pub fn own_figures(sc: &Scenario, traj: &Trajectory) -> Figures {
     figures(sc, traj, traj)
+}
+
+/// The metadata the suite's logs of `sc` are written with: this version, the revision
+/// `test-revision`, the scenario's settings, and the scenes placed by `display`.
+pub fn log_meta(sc: &Scenario, display: DisplayOffsets) -> LogMeta {
+    LogMeta {
+        scenario: sc.name.clone(),
+        scenario_toml: sc.source.clone(),
+        version: env!("CARGO_PKG_VERSION").to_string(),
+        git_revision: "test-revision".to_string(),
+        settings: settings_json(sc),
+        display,
+    }
 }
 
 /// Loads a shipped scenario by preset name, with overrides.

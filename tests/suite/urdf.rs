@@ -15,8 +15,7 @@
 //!   the plants that cannot represent it refuse it by name.
 //! * The log draws URDF visuals (capsules as a cylinder and two spheres, meshes embedded once).
 
-use crate::support::Rng;
-use crate::support::{self, freefloat};
+use crate::support::{self, freefloat, Rng};
 use freefloat::algorithms::gjm::{conventional_object_map, object_map, GjmWorkspace};
 use freefloat::algorithms::kinematics::{body_twists, Kinematics};
 use freefloat::algorithms::momentum::{momentum_scale, system_com, total_momentum};
@@ -1452,7 +1451,7 @@ fn jacobian_columns_and_angles_follow_the_urdf_order() {
 #[test]
 fn urdf_visuals_reach_the_log_capsules_drawn_meshes_embedded_once() {
     use foxglove::messages::SceneUpdate;
-    use freefloat::output::mcap::{write_job_log, LogMeta};
+    use freefloat::output::mcap::write_job_log;
     use prost::Message as _;
     let dir = scratch("visuals");
     // A one-triangle binary STL.
@@ -1501,14 +1500,7 @@ fn urdf_visuals_reach_the_log_capsules_drawn_meshes_embedded_once() {
 
     let job = run_job(&sc, &[], Mode::ClosedLoop, |_, _| Ok(())).unwrap();
     let analyses = analyze_job(&sc, &job);
-    let meta = LogMeta {
-        scenario: sc.name.clone(),
-        scenario_toml: sc.source.clone(),
-        version: "test".into(),
-        git_revision: "test".into(),
-        settings: serde_json::json!({}),
-        display: Default::default(),
-    };
+    let meta = support::log_meta(&sc, Default::default());
     let log = dir.join("v.mcap");
     write_job_log(
         &log,

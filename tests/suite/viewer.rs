@@ -4,11 +4,10 @@
 //! for display only) and the SVG plots (one generic font family, legend samples drawn like
 //! their curves, the palette's colours).
 
-use crate::support;
-use crate::support::preset;
+use crate::support::{self, preset};
 use foxglove::messages::{FrameTransforms, SceneUpdate};
 use freefloat::analysis::analyze_job;
-use freefloat::output::mcap::{self as log, LogMeta};
+use freefloat::output::mcap as log;
 use freefloat::output::palette;
 use freefloat::output::plots::{self, plot_names, write_plots};
 use freefloat::plant::registry::{self, PLANTS};
@@ -40,14 +39,7 @@ fn write_log(
     display: log::DisplayOffsets,
 ) -> Vec<u8> {
     let analyses = analyze_job(sc, job);
-    let meta = LogMeta {
-        scenario: sc.name.clone(),
-        scenario_toml: sc.source.clone(),
-        version: "test".into(),
-        git_revision: "test".into(),
-        settings: serde_json::json!({}),
-        display,
-    };
+    let meta = support::log_meta(sc, display);
     log::write_job_log(
         path,
         &sc.system,
