@@ -592,29 +592,18 @@ pub fn sweep_plot(
         .margin_top(if note.is_empty() { 15 } else { 25 })
         .x_label_area_size(45)
         .y_label_area_size(90);
+    let labels = AxisLabels {
+        x_count: x_labels,
+        x_desc,
+        y_desc,
+    };
     if log_y {
         // A twentieth of the span in decades beyond the extremes.
         let pad = (hi / lo).max(10.0).powf(0.05);
         let mut chart = chart
             .build_cartesian_2d(x_lo..x_hi, ((lo / pad)..(hi * pad)).log_scale())
             .map_err(|x| e(&x))?;
-        chart
-            .configure_mesh()
-            .x_labels(x_labels)
-            .x_desc(x_desc)
-            .y_desc(y_desc)
-            .x_label_formatter(&|v| sweep_tick(*v))
-            .y_label_formatter(&|v| sweep_tick(*v))
-            .draw()
-            .map_err(|x| e(&x))?;
-        draw_sweep_series(&mut chart, series, log_y).map_err(|x| e(&x))?;
-        chart
-            .configure_series_labels()
-            .position(legend_at)
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK)
-            .draw()
-            .map_err(|x| e(&x))?;
+        draw_sweep_chart(&mut chart, &labels, series, log_y, legend_at).map_err(|x| e(&x))?;
     } else {
         let pad = ((hi - lo) * 0.08)
             .max(1e-9 * hi.abs().max(lo.abs()))
@@ -622,29 +611,53 @@ pub fn sweep_plot(
         let mut chart = chart
             .build_cartesian_2d(x_lo..x_hi, (lo - pad)..(hi + pad))
             .map_err(|x| e(&x))?;
-        chart
-            .configure_mesh()
-            .x_labels(x_labels)
-            .x_desc(x_desc)
-            .y_desc(y_desc)
-            .x_label_formatter(&|v| sweep_tick(*v))
-            .y_label_formatter(&|v| sweep_tick(*v))
-            .draw()
-            .map_err(|x| e(&x))?;
-        draw_sweep_series(&mut chart, series, log_y).map_err(|x| e(&x))?;
-        chart
-            .configure_series_labels()
-            .position(legend_at)
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK)
-            .draw()
-            .map_err(|x| e(&x))?;
+        draw_sweep_chart(&mut chart, &labels, series, log_y, legend_at).map_err(|x| e(&x))?;
     }
     root.present().map_err(|x| e(&x))?;
     Ok(())
 }
 
 /// The bands, lines and points of a sweep plot, on either kind of y axis.
+/// The axis labels of a sweep plot: how many x ticks, and the axes' descriptions.
+struct AxisLabels<'a> {
+    x_count: usize,
+    x_desc: &'a str,
+    y_desc: &'a str,
+}
+
+/// A sweep plot's chart on either y scale: the mesh with its labels, the series, the legend.
+fn draw_sweep_chart<'a, Y>(
+    chart: &mut ChartContext<
+        'a,
+        SVGBackend<'a>,
+        Cartesian2d<plotters::coord::types::RangedCoordf64, Y>,
+    >,
+    labels: &AxisLabels,
+    series: &[SweepSeries],
+    log: bool,
+    legend_at: SeriesLabelPosition,
+) -> Result<(), DrawingAreaErrorKind<std::io::Error>>
+where
+    Y: plotters::coord::ranged1d::Ranged<ValueType = f64>
+        + plotters::coord::ranged1d::ValueFormatter<f64>,
+{
+    chart
+        .configure_mesh()
+        .x_labels(labels.x_count)
+        .x_desc(labels.x_desc)
+        .y_desc(labels.y_desc)
+        .x_label_formatter(&|v| sweep_tick(*v))
+        .y_label_formatter(&|v| sweep_tick(*v))
+        .draw()?;
+    draw_sweep_series(chart, series, log)?;
+    chart
+        .configure_series_labels()
+        .position(legend_at)
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .draw()
+}
+
 fn draw_sweep_series<'a, Y>(
     chart: &mut ChartContext<
         'a,
