@@ -6,11 +6,11 @@
 //!
 //! The map of Eq. 4 is invariant under translation and covariant under rotation: the twist at
 //! attitude `R` is `R` times the twist evaluated with the object frame at the identity (the
-//! object-frame twist), which depends on the joint coordinates alone. So the twist is evaluated
-//! once per distinct joint configuration of a step (the start, the middle, shared by the second
-//! and third stages, and the end, which is the next step's start while the rates are held):
-//! `1 + 2 substeps` evaluations per sample instead of `4 substeps`, the kinematics of the first
-//! reused from the previous sample's end. The covariance is what the suite's
+//! object-frame twist), which depends on the joint coordinates alone. So the kinematics and
+//! composites are computed once per distinct joint configuration of a step: the middle
+//! (shared by the second and third stages) and the end, which is kept as the next step's start
+//! (there only the held rates' momentum is summed again): `2 substeps` kinematics passes per
+//! sample instead of `4 substeps`. The covariance is what the suite's
 //! `gjm_is_covariant_under_rigid_motion_of_the_scene` checks.
 
 use super::{registry, Plant, PlantError, Readings};
@@ -53,11 +53,8 @@ pub struct AnalyticPlant {
     /// Joint coordinates at the middle and the end of a step.
     q_half: DVector<f64>,
     q_end: DVector<f64>,
-    /// The object-frame twist at `state.q` for the held rates, when known: the last step's end
-    /// stage. Cleared whenever the rates change.
-    start_twist: Option<(Vector3<f64>, Vector3<f64>)>,
     /// Whether `kin` and `ws` hold the object-frame kinematics and composites of `state.q`
-    /// (the last step's end stage): then a new sample's first stage needs only the new rates.
+    /// (the last step's end stage): then a step's first stage needs only the held rates.
     start_prepared: bool,
 }
 
@@ -76,7 +73,6 @@ impl AnalyticPlant {
             stage: initial.clone(),
             q_half: initial.q.clone(),
             q_end: initial.q.clone(),
-            start_twist: None,
             start_prepared: false,
         }
     }
@@ -123,13 +119,11 @@ impl AnalyticPlant {
             self.q_end[j] = q + qd * h;
         }
 
-        let (vb1, wb1) = match self.start_twist.take() {
-            Some(tw) => tw,
-            None if self.start_prepared => self.prepared_twist(),
-            None => {
-                self.stage.q.copy_from(&self.state.q);
-                self.object_frame_twist()?
-            }
+        let (vb1, wb1) = if self.start_prepared {
+            self.prepared_twist()
+        } else {
+            self.stage.q.copy_from(&self.state.q);
+            self.object_frame_twist()?
         };
         self.start_prepared = false;
         let (v1, w1) = (r0 * vb1, r0 * wb1);
@@ -156,9 +150,7 @@ impl AnalyticPlant {
         let origin = c - rot * com_local;
         self.state.root = Isometry3::from_parts(Translation3::from(origin), rot);
         self.state.q.copy_from(&self.q_end);
-        // The end configuration is the next step's start: same joint coordinates, same rates
-        // until `apply` changes them.
-        self.start_twist = Some((vb4, wb4));
+        // The end configuration is the next step's start: `kin` and `ws` are prepared for it.
         self.start_prepared = true;
         Ok(())
     }
@@ -202,7 +194,6 @@ impl Plant for AnalyticPlant {
     fn apply(&mut self, qdot: &DVector<f64>) -> Result<(), PlantError> {
         super::check_rates(self.name(), qdot, self.sys.dof())?;
         self.qdot.copy_from(qdot);
-        self.start_twist = None;
         Ok(())
     }
 
