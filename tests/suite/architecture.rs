@@ -113,59 +113,279 @@ fn layer_of(rel: &str) -> Option<&'static str> {
     LAYERS.iter().map(|(l, _)| *l).find(|l| *l == first)
 }
 
-/// The code of a line: comments and string literals dropped (doc comments and messages may
-/// name anything).
-fn code(line: &str) -> String {
-    let t = line.trim_start();
-    if t.starts_with("//") {
-        return String::new();
-    }
-    let mut out = String::new();
-    let mut in_str = false;
-    let mut prev = ' ';
-    for c in line.chars() {
-        if c == '"' && prev != '\\' {
-            in_str = !in_str;
-            prev = c;
-            continue;
-        }
-        if !in_str {
-            out.push(c);
-        }
-        prev = c;
-    }
-    match out.find("//") {
-        Some(i) => out[..i].to_string(),
-        None => out,
-    }
-}
-
-/// Every layer a line of code names through `crate::layer` (or `freefloat::layer`).
-fn layers_named(code: &str) -> Vec<&'static str> {
-    let mut out = Vec::new();
-    for prefix in ["crate::", "freefloat::"] {
-        for (i, _) in code.match_indices(prefix) {
-            let rest = &code[i + prefix.len()..];
-            let name: String = rest
-                .chars()
-                .take_while(|c| c.is_alphanumeric() || *c == '_')
-                .collect();
-            if let Some((l, _)) = LAYERS.iter().find(|(l, _)| *l == name) {
-                out.push(*l);
+/// The source with comments and the contents of string and character literals blanked out
+/// (doc comments and messages may name anything), newlines kept so that offsets keep their
+/// line numbers.
+fn code(text: &str) -> String {
+    let c: Vec<char> = text.chars().collect();
+    let mut out = String::with_capacity(text.len());
+    let blank = |ch: char| if ch == '\n' { '\n' } else { ' ' };
+    let mut i = 0;
+    while i < c.len() {
+        let rest2 = (c[i], c.get(i + 1).copied());
+        if rest2 == ('/', Some('/')) {
+            while i < c.len() && c[i] != '\n' {
+                out.push(' ');
+                i += 1;
             }
+        } else if rest2 == ('/', Some('*')) {
+            // Block comments nest in Rust.
+            let mut depth = 0;
+            while i < c.len() {
+                if c[i] == '/' && c.get(i + 1) == Some(&'*') {
+                    depth += 1;
+                    out.push_str("  ");
+                    i += 2;
+                } else if c[i] == '*' && c.get(i + 1) == Some(&'/') {
+                    depth -= 1;
+                    out.push_str("  ");
+                    i += 2;
+                    if depth == 0 {
+                        break;
+                    }
+                } else {
+                    out.push(blank(c[i]));
+                    i += 1;
+                }
+            }
+        } else if c[i] == 'r'
+            && matches!(c.get(i + 1), Some('"') | Some('#'))
+            && (i == 0 || !(c[i - 1].is_alphanumeric() || c[i - 1] == '_'))
+        {
+            // A raw string r"..." or r#"..."#.
+            let mut j = i + 1;
+            let mut hashes = 0;
+            while c.get(j) == Some(&'#') {
+                hashes += 1;
+                j += 1;
+            }
+            if c.get(j) != Some(&'"') {
+                out.push(c[i]);
+                i += 1;
+                continue;
+            }
+            let close: Vec<char> = std::iter::once('"')
+                .chain(std::iter::repeat_n('#', hashes))
+                .collect();
+            out.push_str(&" ".repeat(j + 1 - i));
+            i = j + 1;
+            while i < c.len() && !c[i..].starts_with(&close) {
+                out.push(blank(c[i]));
+                i += 1;
+            }
+            out.push_str(&" ".repeat(close.len().min(c.len() - i)));
+            i += close.len();
+        } else if c[i] == '"' {
+            out.push(' ');
+            i += 1;
+            while i < c.len() && c[i] != '"' {
+                if c[i] == '\\' && i + 1 < c.len() {
+                    out.push(' ');
+                    i += 1;
+                }
+                out.push(blank(c[i]));
+                i += 1;
+            }
+            out.push(' ');
+            i += 1;
+        } else if c[i] == '\'' && (c.get(i + 1) == Some(&'\\') || c.get(i + 2) == Some(&'\'')) {
+            // A character literal ('"', '\n'); a lifetime ('a) has no closing quote there.
+            let mut j = i + 1;
+            if c.get(j) == Some(&'\\') {
+                j += 2;
+            } else {
+                j += 1;
+            }
+            while j < c.len() && c[j] != '\'' {
+                j += 1;
+            }
+            out.push_str(&" ".repeat(j + 1 - i));
+            i = j + 1;
+        } else {
+            out.push(c[i]);
+            i += 1;
         }
     }
     out
 }
 
-/// Whether `code` names the crate `krate` as a path root (`krate::` or `use krate`).
-fn names_crate(code: &str, krate: &str) -> bool {
-    code.match_indices(krate).any(|(i, _)| {
+/// The module path of a file under `src/` (`plant/rapier/multibody.rs` is
+/// `[plant, rapier, multibody]`, `plant/mod.rs` is `[plant]`, `lib.rs` is `[]`).
+fn module_of(rel: &str) -> Vec<String> {
+    let mut parts: Vec<String> = rel
+        .trim_end_matches(".rs")
+        .split('/')
+        .map(str::to_string)
+        .collect();
+    if matches!(
+        parts.last().map(String::as_str),
+        Some("mod") | Some("lib") | Some("main")
+    ) {
+        parts.pop();
+    }
+    parts
+}
+
+/// What a path names: a module of this crate (its absolute module path) or an external crate.
+#[derive(Debug, Clone, PartialEq)]
+enum Named {
+    /// `crate::a::b`, `super::b`, `freefloat::a` resolved to `[a, b, ...]`.
+    Module(Vec<String>),
+    /// `rapier3d_f64::...`.
+    Crate(String),
+}
+
+/// Resolves a path's segments (`["super", "super", "output", "x"]`) seen from module `here`.
+/// `None` for a path that names neither this crate nor a crate root (a local item, `self::`).
+fn resolve(here: &[String], segs: &[&str]) -> Option<Named> {
+    let first = *segs.first()?;
+    match first {
+        "crate" | "freefloat" => Some(Named::Module(
+            segs[1..].iter().map(|s| s.to_string()).collect(),
+        )),
+        "super" => {
+            let mut m = here.to_vec();
+            let mut i = 0;
+            while segs.get(i) == Some(&"super") {
+                m.pop();
+                i += 1;
+            }
+            m.extend(segs[i..].iter().map(|s| s.to_string()));
+            Some(Named::Module(m))
+        }
+        "self" | "Self" => None,
+        _ => Some(Named::Crate(first.to_string())),
+    }
+}
+
+/// Expands a `use` tree (`crate::{model::System, output::{a, b as c}}`, whitespace removed,
+/// `as` renames dropped) into its full paths.
+fn expand_use(tree: &str) -> Vec<String> {
+    let Some(open) = tree.find('{') else {
+        return vec![tree.trim_end_matches("::self").to_string()];
+    };
+    let prefix = &tree[..open];
+    let close = tree.rfind('}').unwrap_or(tree.len());
+    let inner = &tree[open + 1..close];
+    let mut items = Vec::new();
+    let (mut depth, mut from) = (0, 0);
+    for (i, ch) in inner.char_indices() {
+        match ch {
+            '{' => depth += 1,
+            '}' => depth -= 1,
+            ',' if depth == 0 => {
+                items.push(&inner[from..i]);
+                from = i + 1;
+            }
+            _ => {}
+        }
+    }
+    items.push(&inner[from..]);
+    items
+        .into_iter()
+        .filter(|it| !it.is_empty())
+        .flat_map(|it| {
+            if it == "self" {
+                vec![prefix.trim_end_matches("::").to_string()]
+            } else {
+                expand_use(&format!("{prefix}{it}"))
+            }
+        })
+        .collect()
+}
+
+/// Every module and external crate a file names, with the line it is named on: through `use`
+/// declarations (grouped or not, `pub` or not) and through paths in the code (`crate::x::f()`,
+/// `super::super::x`, `rapier3d_f64::...`). `code` is [`code`]'s output.
+fn references(here: &[String], code: &str) -> Vec<(usize, Named)> {
+    let line_at = |offset: usize| code[..offset].matches('\n').count() + 1;
+    let is_ident = |c: char| c.is_alphanumeric() || c == '_';
+    let mut out = Vec::new();
+    let mut in_use = vec![false; code.len()];
+    // `use` declarations.
+    for (i, _) in code.match_indices("use") {
         let before = code[..i].chars().last();
-        let after = &code[i + krate.len()..];
-        let boundary = before.is_none_or(|c| !(c.is_alphanumeric() || c == '_' || c == ':'));
-        boundary && (after.starts_with("::") || (after.starts_with(';') && code.contains("use ")))
-    })
+        let after = code[i + 3..].chars().next();
+        if before.is_some_and(is_ident) || !after.is_some_and(char::is_whitespace) {
+            continue;
+        }
+        let Some(end) = code[i..].find(';').map(|e| i + e) else {
+            continue;
+        };
+        in_use[i..end].iter_mut().for_each(|b| *b = true);
+        let body = &code[i + 3..end];
+        let words: Vec<&str> = body.split_whitespace().collect();
+        let mut tree = String::new();
+        let mut k = 0;
+        while k < words.len() {
+            if words[k] == "as" {
+                // The alias goes; what is glued after it (`w,` or `w},`) stays.
+                if let Some(alias) = words.get(k + 1) {
+                    tree.push_str(alias.trim_start_matches(is_ident));
+                }
+                k += 2;
+                continue;
+            }
+            tree.push_str(words[k]);
+            k += 1;
+        }
+        for path in expand_use(&tree) {
+            let segs: Vec<&str> = path.split("::").filter(|s| !s.is_empty()).collect();
+            if let Some(n) = resolve(here, &segs) {
+                out.push((line_at(i), n));
+            }
+        }
+    }
+    // Paths in the code: an identifier followed by `::` that does not itself follow `::`.
+    let bytes: Vec<char> = code.chars().collect();
+    let mut offsets = Vec::with_capacity(bytes.len());
+    let mut o = 0;
+    for ch in &bytes {
+        offsets.push(o);
+        o += ch.len_utf8();
+    }
+    let mut i = 0;
+    while i < bytes.len() {
+        if !is_ident(bytes[i]) || (i > 0 && is_ident(bytes[i - 1])) {
+            i += 1;
+            continue;
+        }
+        let start = i;
+        let preceded_by_path = start >= 2 && bytes[start - 1] == ':' && bytes[start - 2] == ':';
+        let mut segs = Vec::new();
+        let mut j = i;
+        loop {
+            let s = j;
+            while j < bytes.len() && is_ident(bytes[j]) {
+                j += 1;
+            }
+            segs.push(bytes[s..j].iter().collect::<String>());
+            if j + 2 < bytes.len()
+                && bytes[j] == ':'
+                && bytes[j + 1] == ':'
+                && is_ident(bytes[j + 2])
+            {
+                j += 2;
+            } else {
+                break;
+            }
+        }
+        i = j.max(start + 1);
+        if preceded_by_path || segs.len() < 2 || in_use[offsets[start]] {
+            continue;
+        }
+        let refs: Vec<&str> = segs.iter().map(String::as_str).collect();
+        if let Some(n) = resolve(here, &refs) {
+            out.push((line_at(offsets[start]), n));
+        }
+    }
+    out
+}
+
+/// The layer a module path belongs to (`None` for the crate root or a name that is no layer).
+fn layer_of_module(m: &[String]) -> Option<&'static str> {
+    let first = m.first()?;
+    LAYERS.iter().map(|(l, _)| *l).find(|l| l == first)
 }
 
 #[test]
@@ -179,36 +399,47 @@ fn imports_follow_the_layers() {
     for path in &files {
         let r = rel(&src, path);
         let text = std::fs::read_to_string(path).expect("read source");
+        let c = code(&text);
+        let src_lines: Vec<&str> = text.lines().collect();
+        let quote = |n: usize| src_lines.get(n - 1).map_or("", |l| l.trim());
         let layer = layer_of(&r);
-        for (n, line) in text.lines().enumerate() {
-            let c = code(line);
-            if c.trim().is_empty() {
-                continue;
-            }
-            let at = format!("src/{r}:{}", n + 1);
-            if let Some(l) = layer {
-                let allowed = LAYERS.iter().find(|(x, _)| *x == l).unwrap().1;
-                for named in layers_named(&c) {
+        let here = module_of(&r);
+        for (n, named) in references(&here, &c) {
+            let at = format!("src/{r}:{n}");
+            match named {
+                Named::Module(m) => {
+                    let (Some(l), Some(target)) = (layer, layer_of_module(&m)) else {
+                        continue;
+                    };
                     checked += 1;
-                    if named != l && !allowed.contains(&named) {
-                        broken.push(format!("{at}: layer '{l}' uses '{named}': {}", line.trim()));
+                    let allowed = LAYERS.iter().find(|(x, _)| *x == l).unwrap().1;
+                    if target != l && !allowed.contains(&target) {
+                        broken.push(format!("{at}: layer '{l}' uses '{target}': {}", quote(n)));
+                    }
+                }
+                Named::Crate(krate) => {
+                    if let Some((_, homes)) = CONFINED.iter().find(|(k, _)| *k == krate) {
+                        if !homes.iter().any(|h| r.starts_with(h)) {
+                            broken.push(format!(
+                                "{at}: '{krate}' is confined to {homes:?}: {}",
+                                quote(n)
+                            ));
+                        }
                     }
                 }
             }
-            for (krate, homes) in CONFINED {
-                if names_crate(&c, krate) && !homes.iter().any(|h| r.starts_with(h)) {
-                    broken.push(format!(
-                        "{at}: '{krate}' is confined to {homes:?}: {}",
-                        line.trim()
-                    ));
-                }
+        }
+        for (n, line) in c.lines().enumerate() {
+            if line.trim().is_empty() {
+                continue;
             }
+            let at = format!("src/{r}:{}", n + 1);
             let own_plant = r.starts_with("plant/");
             for p in CONCRETE_PLANTS {
-                if !own_plant && c.contains(p) {
+                if !own_plant && line.contains(p) {
                     broken.push(format!(
                         "{at}: names the concrete plant '{p}' outside the plant layer: {}",
-                        line.trim()
+                        quote(n + 1)
                     ));
                 }
             }
@@ -219,20 +450,20 @@ fn imports_follow_the_layers() {
                     "registry::IMPULSE",
                 ]
                 .iter()
-                .any(|k| c.contains(k))
+                .any(|k| line.contains(k))
             {
                 broken.push(format!(
                     "{at}: the run layer names a registry entry: {}",
-                    line.trim()
+                    quote(n + 1)
                 ));
             }
             if r.starts_with("scenario/") || r.starts_with("cli/") {
                 continue;
             }
-            if c.contains("format::Raw") || c.contains("scenario::format") {
+            if line.contains("format::Raw") || line.contains("scenario::format") {
                 broken.push(format!(
                     "{at}: reads the raw scenario format outside scenario/: {}",
-                    line.trim()
+                    quote(n + 1)
                 ));
             }
         }
@@ -249,22 +480,103 @@ fn imports_follow_the_layers() {
     );
 }
 
+/// The layers a snippet of file `rel` names (the checker's view of it).
+fn layers_in(rel: &str, snippet: &str) -> Vec<&'static str> {
+    references(&module_of(rel), &code(snippet))
+        .into_iter()
+        .filter_map(|(_, n)| match n {
+            Named::Module(m) => layer_of_module(&m),
+            Named::Crate(_) => None,
+        })
+        .collect()
+}
+
+/// The external crates a snippet names.
+fn crates_in(snippet: &str) -> Vec<String> {
+    references(&module_of("output/x.rs"), &code(snippet))
+        .into_iter()
+        .filter_map(|(_, n)| match n {
+            Named::Crate(k) => Some(k),
+            Named::Module(_) => None,
+        })
+        .collect()
+}
+
 /// The checker itself: a line that breaks each rule is caught (a test that could not fail
 /// would prove nothing).
 #[test]
 fn the_architecture_check_catches_what_it_forbids() {
-    assert_eq!(layers_named("use crate::scenario::Scenario;"), ["scenario"]);
+    // Plain paths, in `use` and in code.
     assert_eq!(
-        layers_named("let x = crate::output::report::fmt_num(1.0);"),
+        layers_in("plant/x.rs", "use crate::scenario::Scenario;"),
+        ["scenario"]
+    );
+    assert_eq!(
+        layers_in("plant/x.rs", "let x = crate::output::report::fmt_num(1.0);"),
         ["output"]
     );
-    assert!(layers_named(&code("// use crate::output::x;")).is_empty());
-    assert!(layers_named(&code(r#"let s = "crate::output";"#)).is_empty());
-    assert!(names_crate("use rapier3d_f64::prelude::*;", "rapier3d_f64"));
-    assert!(names_crate("let m: mcap::Summary = x;", "mcap"));
-    assert!(!names_crate("let mcap_path = 1;", "mcap"));
-    assert!(!names_crate("use super::mcap::write;", "mcap"));
+    // Comments, strings and character literals name nothing.
+    assert!(layers_in("plant/x.rs", "// use crate::output::x;").is_empty());
+    assert!(layers_in("plant/x.rs", "/* use crate::output::x; */ let a = 1;").is_empty());
+    assert!(layers_in("plant/x.rs", r#"let s = "crate::output";"#).is_empty());
+    assert!(layers_in("plant/x.rs", r##"let s = r#"use crate::output::x;"#;"##).is_empty());
+    assert_eq!(
+        layers_in("plant/x.rs", "let q = '\"'; use crate::output::x;"),
+        ["output"]
+    );
+    // Grouped imports, nested groups, renames, `self` and `pub use`, over several lines.
+    assert_eq!(
+        layers_in(
+            "plant/x.rs",
+            "use crate::{\n    model::System,\n    output::{mcap::write as w, self},\n};"
+        ),
+        ["model", "output", "output"]
+    );
+    assert_eq!(
+        layers_in("plant/x.rs", "pub use crate::{analysis::Figure};"),
+        ["analysis"]
+    );
+    // `super::` resolved against the file's own module path.
+    assert_eq!(
+        layers_in("plant/rapier/multibody.rs", "use super::world::World;"),
+        ["plant"]
+    );
+    assert_eq!(
+        layers_in(
+            "plant/rapier/multibody.rs",
+            "use super::super::super::output::report;"
+        ),
+        ["output"]
+    );
+    assert_eq!(
+        layers_in("plant/mod.rs", "use super::control::Controller;"),
+        ["control"]
+    );
+    assert_eq!(
+        layers_in("plant/rapier/mod.rs", "let c = super::super::run::x();"),
+        ["run"]
+    );
+    assert_eq!(
+        layers_in(
+            "plant/x.rs",
+            "use super::{registry::PlantKind, super::cli::args};"
+        ),
+        // `super::super::cli` is the top layer, which is no layer of the library's table.
+        ["plant"]
+    );
+    // External crates, in `use` and in code; a local name that merely contains one is not it.
+    assert!(crates_in("use rapier3d_f64::prelude::*;").contains(&"rapier3d_f64".to_string()));
+    assert!(crates_in("let m: mcap::Summary = x;").contains(&"mcap".to_string()));
+    assert!(crates_in("use {rayon::prelude::*, std::fs};").contains(&"rayon".to_string()));
+    assert!(!crates_in("let mcap_path = 1;").contains(&"mcap".to_string()));
+    assert!(!crates_in("use super::mcap::write;").contains(&"mcap".to_string()));
+    assert!(!crates_in("let a = crate::output::mcap::write();").contains(&"mcap".to_string()));
     assert_eq!(layer_of("control/mod.rs"), Some("control"));
     assert_eq!(layer_of("se3.rs"), Some("se3"));
     assert_eq!(layer_of("lib.rs"), None);
+    assert_eq!(module_of("plant/mod.rs"), ["plant"]);
+    assert_eq!(
+        module_of("plant/rapier/joint.rs"),
+        ["plant", "rapier", "joint"]
+    );
 }
