@@ -71,3 +71,7 @@ mod cli;
 /// Parameter sweeps: the grid, refusals before running, the CSV against `run`, threads.
 #[path = "suite/sweep.rs"]
 mod sweep;
+
+/// Physical properties pinned without any baseline: oracles computed another way, in 3-D.
+#[path = "suite/physics.rs"]
+mod physics;

@@ -70,3 +70,8 @@ fn urdf_ro() {
 fn urdf_ror() {
     regress("urdf_ror");
 }
+
+#[test]
+fn spatial_null() {
+    regress("spatial_null");
+}

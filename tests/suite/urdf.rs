@@ -588,10 +588,27 @@ fn rerooting_anywhere_and_locking_keep_every_link_in_place() {
     }
 }
 
+/// Mass, first moment and inertia about the world origin of parts given as (mass, centre of
+/// mass, inertia about it in world axes): `sum m`, `sum m c`, `sum (I + m (|c|^2 E - c c^T))`.
+/// Written here, apart from the importer's `combine` (which shifts to the common centre of mass
+/// instead), so that the merge is checked against an oracle of its own.
+fn about_origin(parts: &[(f64, Vector3<f64>, Matrix3<f64>)]) -> (f64, Vector3<f64>, Matrix3<f64>) {
+    let mut total = (0.0, Vector3::zeros(), Matrix3::zeros());
+    for (m, c, i) in parts {
+        total.0 += m;
+        total.1 += c * *m;
+        total.2 += i + (Matrix3::identity() * c.norm_squared() - c * c.transpose()) * *m;
+    }
+    total
+}
+
 /// Merging and re-rooting conserve mass properties: the object plus every raw URDF link
 /// (inertial frames placed by the raw forward kinematics) against the system's bodies, at
-/// random configurations. Bounds: mass 1e-12 relative, centre of mass 1e-10 m, inertia about
-/// it 1e-10 of its norm (sums over ~20 parts of tensors up to 1e5 kg m^2, levers up to 20 m).
+/// random configurations, both summed about the world origin by [`about_origin`]. Bounds: mass
+/// 1e-12 relative, first moment 1e-10 of `M` \[m\], inertia 1e-10 of its norm (sums over ~20
+/// parts of tensors up to 1e5 kg m^2, levers up to 20 m). A merge that left out the
+/// parallel-axis term of a merged link, or turned its tensor the wrong way, is off by its
+/// `m d^2` (1e-2 and more of the norm).
 #[test]
 fn merging_conserves_the_mass_properties_of_the_shipped_arms() {
     for scenario in ["urdf_ro", "urdf_ror"] {
@@ -639,16 +656,16 @@ fn merging_conserves_the_mass_properties_of_the_shipped_arms() {
                     ));
                 }
             }
-            let a = urdf::combine(&parts);
+            let a = about_origin(&parts);
             let model: Vec<_> = sys
                 .bodies
                 .iter()
                 .enumerate()
                 .map(|(i, b)| (b.mass, kin.com[i], kin.inertia[i]))
                 .collect();
-            let b = urdf::combine(&model);
+            let b = about_origin(&model);
             let dm = (a.0 - b.0).abs() / a.0;
-            let dc = (a.1 - b.1).norm();
+            let dc = (a.1 - b.1).norm() / a.0;
             let di = (a.2 - b.2).norm() / a.2.norm();
             worst = (worst.0.max(dm), worst.1.max(dc), worst.2.max(di));
             assert!(
@@ -657,8 +674,8 @@ fn merging_conserves_the_mass_properties_of_the_shipped_arms() {
             );
         }
         println!(
-            "{scenario}: total mass {:.2} kg; raw links vs model: mass {:.1e}, centre of mass \
-             {:.1e} m, inertia {:.1e} (bounds 1e-12, 1e-10 m, 1e-10)",
+            "{scenario}: total mass {:.2} kg; raw links vs model: mass {:.1e}, first moment \
+             {:.1e} m, inertia about the origin {:.1e} (bounds 1e-12, 1e-10 m, 1e-10)",
             sys.total_mass(),
             worst.0,
             worst.1,
