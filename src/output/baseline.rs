@@ -104,7 +104,12 @@ impl Tolerances {
     /// Reads and checks a tolerances file: every key names a figure of the registry, every
     /// band is finite and >= 0, and a restated sense agrees with the registry's.
     pub fn from_file(path: &Path) -> Result<Self, BaselineError> {
-        let text = std::fs::read_to_string(path).map_err(|source| BaselineError::Io {
+        let text = crate::scenario::read::read_text_capped(
+            path,
+            crate::scenario::read::TOLERANCES_MAX_BYTES,
+            "tolerances",
+        )
+        .map_err(|source| BaselineError::Io {
             path: path.to_path_buf(),
             source,
         })?;

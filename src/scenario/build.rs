@@ -4,17 +4,20 @@
 //! is translated back to the file's field here.
 
 use super::format::{RawLink, RawRobot, RawScenario, RawTask};
+use super::read::MESHES_MAX_BYTES;
 use super::urdf::{self, combine, ImportOptions, ImportedRobot};
 use super::Scenario;
 use crate::algorithms::gjm::InterestPoint;
 use crate::control::{ControlConfig, CourseSpec, TaskSpace};
 use crate::model::limits::{check_magnitude, MAX_LENGTH};
+use crate::model::Shape;
 use crate::model::{validate_body, At, Body, Joint, ModelError, Robot, System, Visual};
 use crate::plant::analytic::AnalyticSettings;
 use crate::plant::rapier::EngineSettings;
 use crate::plant::PlantSettings;
 use crate::state::State;
 use nalgebra::{DVector, Isometry3, Translation3, Unit, UnitQuaternion, Vector3};
+use std::collections::HashSet;
 use std::path::{Path, PathBuf};
 
 /// A field of the file and the rule it breaks; for a URDF robot, also the URDF file and its
@@ -120,7 +123,7 @@ fn import_robot(
     let rpy = robot.rpy_deg.unwrap_or([0.0; 3]);
     length(&position, &format!("robot[{r}].position"))?;
     finite(&rpy, &format!("robot[{r}].rpy_deg"))?;
-    let text = std::fs::read_to_string(&file)
+    let text = super::read::read_text_capped(&file, super::read::URDF_MAX_BYTES, "URDF")
         .map_err(|e| FieldError::in_urdf(&field, &file, "file", format!("cannot be read: {e}")))?;
     let opts = ImportOptions {
         robot_name: robot.name.clone(),
@@ -212,6 +215,40 @@ pub const MAX_SAMPLES: usize = 500_000;
 /// Most substeps per sample (engine or analytic): a sample then costs up to ~0.2 s, and Ctrl-C
 /// is honoured between samples.
 pub const MAX_SUBSTEPS: usize = 10_000;
+
+/// Leaves out the mesh visuals past [`MESHES_MAX_BYTES`] of embedded mesh bytes, in body
+/// order. Every visual counts its file's size, since each one's `ModelPrimitive` carries the
+/// bytes in the log (the file itself is read once); a file that did not fit is left out for
+/// every later visual too, with one warning naming its size, the total it would have made and
+/// the cap.
+fn cap_meshes(bodies: &mut [Body], warnings: &mut Vec<String>) {
+    let mut left_out: HashSet<PathBuf> = HashSet::new();
+    let mut total = 0u64;
+    for body in bodies {
+        body.visuals.retain(|v| {
+            let Shape::Mesh { path, .. } = &v.shape else {
+                return true;
+            };
+            if left_out.contains(path) {
+                return false;
+            }
+            let size = std::fs::metadata(path).map_or(0, |m| m.len());
+            if total.saturating_add(size) > MESHES_MAX_BYTES {
+                warnings.push(format!(
+                    "body '{}': mesh {} ({size} bytes) is not drawn: with it the meshes would \
+                     total {} bytes, more than the {MESHES_MAX_BYTES} bytes a log embeds",
+                    body.name,
+                    path.display(),
+                    total.saturating_add(size)
+                ));
+                left_out.insert(path.clone());
+                return false;
+            }
+            total += size;
+            true
+        });
+    }
+}
 
 /// Longest scenario name: it names files.
 const MAX_NAME: usize = 64;
@@ -496,6 +533,7 @@ pub(crate) fn build(
         };
         FieldError::new(field, e.rule)
     };
+    cap_meshes(&mut bodies, &mut warnings);
     let system = System::new(raw.name.clone(), bodies, joints, robots).map_err(field_of)?;
     massless_warnings(&system, &body_fields, &mut warnings);
     let warnings: Vec<String> = warnings

@@ -11,6 +11,7 @@ mod fields;
 pub mod format;
 mod overrides;
 mod presets;
+pub mod read;
 pub mod urdf;
 
 pub use build::{rpy_deg, MAX_SAMPLES, MAX_SUBSTEPS};
@@ -61,10 +62,12 @@ pub struct Scenario {
 impl Scenario {
     /// Reads and validates a scenario file, applying `--set FIELD=VALUE` overrides.
     pub fn from_file(path: &Path, overrides: &[String]) -> Result<Self, ScenarioError> {
-        let text = std::fs::read_to_string(path).map_err(|source| ScenarioError::Io {
-            file: path.to_path_buf(),
-            source,
-        })?;
+        let text = read::read_text_capped(path, read::SCENARIO_MAX_BYTES, "scenario").map_err(
+            |source| ScenarioError::Io {
+                file: path.to_path_buf(),
+                source,
+            },
+        )?;
         Self::from_toml(&text, path, overrides)
     }
 

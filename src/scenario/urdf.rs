@@ -54,6 +54,7 @@
 //! such as `world` to the robot (a common way of saying "free base"); root and joint are
 //! dropped with a warning, since freefloat's free-floating base is implicit.
 
+use super::read::MESH_MAX_BYTES;
 use crate::model::{mesh_media_type, validate_inertia, Body, Joint, JointKind, Shape, Visual};
 use nalgebra::{Isometry3, Matrix3, Translation3, Unit, UnitQuaternion, Vector3};
 use std::collections::{BTreeMap, HashMap};
@@ -991,9 +992,14 @@ impl Builder<'_> {
 
     /// Resolves a mesh file name: relative names against the URDF file's folder, `file://`
     /// stripped, `package://<pkg>/<rest>` against a folder called `<pkg>` among the URDF
-    /// file's ancestors or under a root of `ROS_PACKAGE_PATH`. `None`, with a warning, when
-    /// the file cannot be found or is not a format the log's 3-D scene can embed.
+    /// file's ancestors or under a root of `ROS_PACKAGE_PATH`. The result is the file's
+    /// canonical path (every link resolved), and the mesh is kept only if that path lies in
+    /// one of the robot's folders ([`mesh_roots`]), names a regular file of a format the log's
+    /// 3-D scene embeds, and is at most [`MESH_MAX_BYTES`]: a log is shared, so a mesh name
+    /// (a link, an absolute path, `..`) can never carry another file into it. `None`, with a
+    /// warning saying which rule, otherwise.
     fn mesh_path(&mut self, filename: &str, link: &str) -> Option<PathBuf> {
+        let mut package = None;
         let mut warn = |why: String| {
             self.warnings.push(format!(
                 "link '{link}': mesh '{filename}' is not drawn: {why}"
@@ -1003,7 +1009,10 @@ impl Builder<'_> {
             PathBuf::from(rest)
         } else if let Some(rest) = filename.strip_prefix("package://") {
             match resolve_package(rest, self.file) {
-                Some(p) => p,
+                Some((dir, p)) => {
+                    package = Some(dir);
+                    p
+                }
                 None => {
                     warn(
                         "its package cannot be found (neither among the URDF file's folders \
@@ -1028,25 +1037,81 @@ impl Builder<'_> {
             warn("the log's 3-D scene embeds STL, glTF, COLLADA and OBJ files only".into());
             return None;
         }
-        if !path.is_file() {
+        let Ok(real) = std::fs::canonicalize(&path) else {
             warn(format!("{} is not a readable file", path.display()));
             return None;
+        };
+        let roots = mesh_roots(self.file, package);
+        if !roots.iter().any(|r| real.starts_with(r)) {
+            let roots: Vec<String> = roots.iter().map(|r| r.display().to_string()).collect();
+            warn(format!(
+                "{} is outside the robot's folders ({}): only meshes inside them are embedded \
+                 in a log",
+                real.display(),
+                roots.join(", ")
+            ));
+            return None;
         }
-        Some(path)
+        match std::fs::metadata(&real) {
+            Ok(m) if !m.is_file() => {
+                warn(format!("{} is not a regular file", real.display()));
+                None
+            }
+            Ok(m) if m.len() > MESH_MAX_BYTES => {
+                warn(format!(
+                    "{} is {} bytes, more than the {MESH_MAX_BYTES} bytes a mesh embedded in a \
+                     log may have",
+                    real.display(),
+                    m.len()
+                ));
+                None
+            }
+            Ok(_) => Some(real),
+            Err(e) => {
+                warn(format!("{} cannot be read: {e}", real.display()));
+                None
+            }
+        }
     }
 }
 
+/// The folders a robot's meshes may come from, canonical: the URDF file's folder, the ROS
+/// package it sits in (the nearest folder above it holding a `package.xml`, so that the usual
+/// `../meshes/x.stl` of a package's `urdf/` folder is found), and for a `package://` name the
+/// package folder it resolved to.
+fn mesh_roots(urdf: &Path, package: Option<PathBuf>) -> Vec<PathBuf> {
+    let dir = std::fs::canonicalize(urdf)
+        .ok()
+        .and_then(|p| p.parent().map(Path::to_path_buf));
+    let ros_package = dir
+        .iter()
+        .flat_map(|d| d.ancestors())
+        .find(|a| a.join("package.xml").is_file())
+        .map(Path::to_path_buf);
+    dir.into_iter()
+        .chain(ros_package)
+        .chain(package.and_then(|p| std::fs::canonicalize(p).ok()))
+        .collect()
+}
+
 /// `<pkg>/<rest>` of a `package://` name as a file: under a folder called `<pkg>` among the
-/// URDF file's ancestors (a package's `urdf/` folder usually sits inside the package), else
-/// under `<root>/<pkg>` for each root of `ROS_PACKAGE_PATH`.
-fn resolve_package(name: &str, urdf: &Path) -> Option<PathBuf> {
+/// URDF file's ancestors (its own folder, the one above, or a higher one holding a
+/// `package.xml`: a package's `urdf/` folder usually sits inside the package), else
+/// under `<root>/<pkg>` for each root of `ROS_PACKAGE_PATH`; with the package folder.
+fn resolve_package(name: &str, urdf: &Path) -> Option<(PathBuf, PathBuf)> {
     let (pkg, rest) = name.split_once('/')?;
     let dir = std::fs::canonicalize(urdf)
         .ok()
         .and_then(|p| p.parent().map(Path::to_path_buf));
+    // An ancestor is the package when it is the URDF's folder or the one above it (the usual
+    // `<pkg>/urdf/`), or holds a `package.xml`: a folder merely named like the package higher
+    // up (`package://home/...`) would make half the disk "the robot's folder".
     let ancestors = dir
         .iter()
         .flat_map(|d| d.ancestors().map(Path::to_path_buf).collect::<Vec<_>>())
+        .enumerate()
+        .filter(|(depth, a)| *depth <= 1 || a.join("package.xml").is_file())
+        .map(|(_, a)| a)
         .filter(|a| a.file_name().is_some_and(|n| n == pkg));
     let ros = std::env::var_os("ROS_PACKAGE_PATH")
         .map(|v| std::env::split_paths(&v).collect::<Vec<_>>())
@@ -1056,8 +1121,11 @@ fn resolve_package(name: &str, urdf: &Path) -> Option<PathBuf> {
     ancestors
         .chain(ros)
         .filter(|d| d.file_name().is_some_and(|n| n == pkg))
-        .map(|d| d.join(rest))
-        .find(|p| p.is_file())
+        .map(|d| {
+            let file = d.join(rest);
+            (d, file)
+        })
+        .find(|(_, p)| p.is_file())
 }
 
 /// Total mass, centre of mass and inertia about it of parts given as (mass, centre of mass,

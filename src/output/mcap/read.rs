@@ -74,12 +74,47 @@ pub struct Inspection {
     pub headlines: Vec<Headline>,
 }
 
+/// The bytes of a log, read only as far as it can be one: a regular file (never a device or a
+/// FIFO) whose first bytes are the MCAP magic, of at most [`LOG_MAX_BYTES`] bytes. A file that
+/// does not start with the magic is returned as its first bytes only, so the scan names what it
+/// starts with without the rest ever being read.
 pub(super) fn read_file(path: &Path) -> Result<Vec<u8>, LogError> {
-    std::fs::read(path).map_err(|source| LogError::Io {
+    use crate::scenario::read::{open_regular, ReadError, LOG_MAX_BYTES};
+    use std::io::Read as _;
+    let err = |source| LogError::Io {
         path: path.to_path_buf(),
         action: "read the log",
         source,
-    })
+    };
+    let (file, size) = open_regular(path, "log").map_err(err)?;
+    let mut file = file.take(LOG_MAX_BYTES + 1);
+    let mut buf = Vec::new();
+    (&mut file)
+        .take(mcap::MAGIC.len() as u64)
+        .read_to_end(&mut buf)
+        .map_err(err)?;
+    if !buf.starts_with(mcap::MAGIC) {
+        return Ok(buf);
+    }
+    let too_large = |size| {
+        err(std::io::Error::new(
+            std::io::ErrorKind::InvalidData,
+            ReadError::TooLarge {
+                size,
+                cap: LOG_MAX_BYTES,
+                what: "log",
+            },
+        ))
+    };
+    if size > LOG_MAX_BYTES {
+        return Err(too_large(size));
+    }
+    buf.reserve(size.saturating_sub(buf.len() as u64) as usize);
+    file.read_to_end(&mut buf).map_err(err)?;
+    if buf.len() as u64 > LOG_MAX_BYTES {
+        return Err(too_large(buf.len() as u64));
+    }
+    Ok(buf)
 }
 
 fn headline_figures(report: &serde_json::Value) -> Vec<Headline> {

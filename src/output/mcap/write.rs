@@ -367,9 +367,14 @@ fn place_primitives(
 /// `<source>/<body>` of the `/<source>/tf` channel (`frame_locked`), each mesh embedded
 /// (`ModelPrimitive` with the file's bytes and its media type) and drawn in the source's
 /// colour. Logged once, at the first sample, on `/<source>/meshes`: the transforms move them,
-/// so the bytes are not repeated in every scene update. A file that cannot be read now (the
-/// scenario checked it when it was loaded) is left out.
+/// so the bytes are not repeated in every scene update. Each file is read once however many
+/// visuals use it, as a regular file of at most [`MESH_MAX_BYTES`] (the scenario checked that
+/// when it was loaded, with the file's confinement to the robot's folders); a file that cannot
+/// be read so now is left out.
 fn mesh_entities(sys: &System, source: &str, color: Color) -> Vec<SceneEntity> {
+    use crate::scenario::read::{read_capped, MESH_MAX_BYTES};
+    let mut read: std::collections::HashMap<&Path, Option<prost::bytes::Bytes>> =
+        std::collections::HashMap::new();
     let mut out = Vec::new();
     for body in &sys.bodies {
         let models: Vec<ModelPrimitive> = body
@@ -380,7 +385,14 @@ fn mesh_entities(sys: &System, source: &str, color: Color) -> Vec<SceneEntity> {
                     return None;
                 };
                 let media_type = mesh_media_type(path)?;
-                let data = std::fs::read(path).ok()?;
+                let data = read
+                    .entry(path.as_path())
+                    .or_insert_with(|| {
+                        read_capped(path, MESH_MAX_BYTES, "mesh")
+                            .ok()
+                            .map(prost::bytes::Bytes::from)
+                    })
+                    .clone()?;
                 Some(ModelPrimitive {
                     pose: Some(fg_pose(&v.pose)),
                     scale: Some(fg_vec(scale)),
@@ -388,7 +400,7 @@ fn mesh_entities(sys: &System, source: &str, color: Color) -> Vec<SceneEntity> {
                     override_color: true,
                     url: String::new(),
                     media_type: media_type.to_string(),
-                    data: data.into(),
+                    data,
                 })
             })
             .collect();
