@@ -12,7 +12,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 pub fn load(spec: &str, set: &[String]) -> Result<Scenario> {
     let sc = scenario::load(spec, set)?;
     for w in &sc.warnings {
-        eprintln!("warning: {w}");
+        eprintln!("warning: {}", escaped(w));
     }
     Ok(sc)
 }
@@ -92,12 +92,38 @@ pub fn progress(n: usize, what: &str) -> indicatif::ProgressBar {
 /// script when it was compiled (`unknown` outside a git checkout).
 pub const REVISION: &str = env!("FREEFLOAT_GIT_REVISION");
 
-/// Writes `text` to standard output and flushes it; a closed or full standard output is an
-/// error naming it (exit 1), never a panic.
+/// `text` safe to show on a terminal: every character that is not printable (the C0 and C1
+/// controls but newline and tab, so ESC and NUL; DEL; the bidirectional overrides and
+/// isolates, which reorder what follows them) is written as its Rust escape (`\u{1b}`, `\0`),
+/// so text from a file or the command line (a log's topic, a `--set` value quoted in an error)
+/// can neither move the cursor, clear the screen nor hide what comes after it. This is the one
+/// escaping function: everything the commands print passes through it.
+pub fn escaped(text: &str) -> std::borrow::Cow<'_, str> {
+    let unsafe_char = |c: char| {
+        (c.is_control() && c != '\n' && c != '\t')
+            || matches!(c, '\u{202a}'..='\u{202e}' | '\u{2066}'..='\u{2069}')
+    };
+    if !text.chars().any(unsafe_char) {
+        return std::borrow::Cow::Borrowed(text);
+    }
+    let mut out = String::with_capacity(text.len() + 16);
+    for c in text.chars() {
+        match c {
+            '\0' => out.push_str("\\0"),
+            '\r' => out.push_str("\\r"),
+            c if unsafe_char(c) => out.push_str(&format!("\\u{{{:x}}}", c as u32)),
+            c => out.push(c),
+        }
+    }
+    std::borrow::Cow::Owned(out)
+}
+
+/// Writes `text` to standard output, [`escaped`], and flushes it; a closed or full standard
+/// output is an error naming it (exit 1), never a panic.
 pub fn print(text: &str) -> Result<()> {
     use std::io::Write as _;
     let mut out = std::io::stdout().lock();
-    out.write_all(text.as_bytes())
+    out.write_all(escaped(text).as_bytes())
         .and_then(|_| out.flush())
         .context("writing to standard output")
 }

@@ -3,6 +3,7 @@
 //! warning that says what was lost.
 
 use super::args::InspectArgs;
+use super::common::escaped;
 use super::Outcome;
 use anyhow::{Context, Result};
 use freefloat::output::mcap::{dump_csv, inspect as summarise};
@@ -18,15 +19,19 @@ pub fn inspect(args: InspectArgs) -> Result<Outcome> {
             if let Some(t) = dump.truncation {
                 let _ = writeln!(
                     std::io::stderr(),
-                    "warning: {}: {t}; wrote the {} rows of the complete chunks",
-                    args.log.display(),
-                    dump.rows
+                    "warning: {}",
+                    escaped(&format!(
+                        "{}: {t}; wrote the {} rows of the complete chunks",
+                        args.log.display(),
+                        dump.rows
+                    ))
                 );
             }
         }
         None => {
             let summary = summarise(&args.log)?;
-            write!(out, "{summary}")
+            // Topics, metadata and attachment names are the log's text: escaped.
+            write!(out, "{}", escaped(&summary.to_string()))
                 .and_then(|_| out.flush())
                 .context("writing to standard output")?;
         }

@@ -124,7 +124,7 @@ pub fn main() -> ExitCode {
         use std::io::Write as _;
         // Nothing to do if standard error is closed too; the exit code still says it.
         let mut err = std::io::stderr().lock();
-        let _ = writeln!(err, "error: {}", said_once(e));
+        let _ = writeln!(err, "error: {}", common::escaped(&said_once(e)));
         if code == 130 {
             let _ = writeln!(err, "interrupted: no output was written");
         }
