@@ -281,6 +281,31 @@ fn check_whole(v: &Vary, values: &[f64], field: &str) -> Result<(), SweepError> 
     Ok(())
 }
 
+/// Refuses a grid of more than [`MAX_VARIANTS`] from the COUNTs alone (their product with
+/// checked multiplication), before any value, field or variant is made: a COUNT of 2^64-1 or two
+/// of 2^32 are refused at once, without an allocation.
+fn check_size(varies: &[Vary], random: Option<RandomInitial>) -> Result<(), SweepError> {
+    let counts: Vec<usize> = varies
+        .iter()
+        .map(|v| v.count)
+        .chain(random.map(|r| r.count))
+        .collect();
+    let total = counts.iter().try_fold(1usize, |n, &c| n.checked_mul(c));
+    match total {
+        Some(n) if n <= MAX_VARIANTS => Ok(()),
+        _ => {
+            let sizes: Vec<String> = counts.iter().map(|c| c.to_string()).collect();
+            Err(SweepError::Grid(format!(
+                "a grid of {} = {} variants is more than the {MAX_VARIANTS} a sweep may run: \
+                 each variant is a whole run, and every variant's scenario is built before \
+                 anything runs; split the sweep",
+                sizes.join(" x "),
+                total.map_or("more than 2^64".to_string(), |n| n.to_string())
+            )))
+        }
+    }
+}
+
 impl Plan {
     /// The grid of `varies` (and `random`) on `base`, the scenario as loaded with the base
     /// overrides `base_set`. Checks every field and range; nothing is built or run.
@@ -295,6 +320,7 @@ impl Plan {
             .filter_map(|s| s.split_once('=').map(|(f, _)| f))
             .filter_map(|f| scenario::canonical_path(f).ok())
             .collect();
+        check_size(varies, random)?;
         let coordinate_fields = match random {
             Some(_) => base.coordinate_fields().map_err(SweepError::Grid)?,
             None => Vec::new(),
@@ -353,29 +379,12 @@ impl Plan {
                 )));
             }
         }
-        let samples = random.map_or(1, |r| r.count);
-        let total = axes
+        // Within MAX_VARIANTS: check_size said so before any value was made.
+        let n: usize = axes
             .iter()
             .map(|a| a.values.len())
-            .chain([samples])
-            .try_fold(1usize, |n, c| n.checked_mul(c));
-        match total {
-            Some(n) if n <= MAX_VARIANTS => {}
-            _ => {
-                let sizes: Vec<String> = axes
-                    .iter()
-                    .map(|a| a.values.len().to_string())
-                    .chain(random.map(|r| r.count.to_string()))
-                    .collect();
-                return Err(SweepError::Grid(format!(
-                    "a grid of {} = {} variants is more than the {MAX_VARIANTS} a sweep may run: \
-                     each variant is a whole run, and every variant's scenario is built before \
-                     anything runs; split the sweep",
-                    sizes.join(" x "),
-                    total.map_or("more than 2^64".to_string(), |n| n.to_string())
-                )));
-            }
-        }
+            .chain(random.map(|r| r.count))
+            .product();
         let initials = random.map(|r| {
             let mut rng = SplitMix(r.seed);
             let configurations = (0..r.count)
@@ -398,7 +407,6 @@ impl Plan {
                 configurations,
             }
         });
-        let n = total.unwrap_or(0);
         let variants = (0..n)
             .map(|index| {
                 let mut rest = index;
