@@ -10,7 +10,8 @@ use freefloat::output::baseline::{self, Baseline, Tolerances};
 use freefloat::output::report::Report;
 use freefloat::plant::registry;
 use freefloat::run::{run_job, Mode, Stop};
-use std::path::Path;
+use freefloat::scenario::Scenario;
+use std::path::{Path, PathBuf};
 
 fn shipped_scenarios() -> Result<Vec<String>> {
     let dir = Path::new("validation/scenarios");
@@ -32,7 +33,8 @@ fn shipped_scenarios() -> Result<Vec<String>> {
 
 /// Reads a scenario's stored baseline (`None` when there is none yet).
 fn stored_baseline(path: &Path) -> Result<Option<Baseline>> {
-    match std::fs::read_to_string(path) {
+    use freefloat::scenario::read::{read_text_capped, BASELINE_MAX_BYTES};
+    match read_text_capped(path, BASELINE_MAX_BYTES, "baseline") {
         Ok(text) => {
             Ok(Some(serde_json::from_str(&text).with_context(|| {
                 format!("{}: not a baseline", path.display())
@@ -55,7 +57,7 @@ pub fn check(args: CheckArgs, bless: bool) -> Result<Outcome> {
         bail!("bless one scenario at a time: name it");
     }
     // Every scenario and baseline is read before anything runs: bad input fails at once.
-    let mut work = Vec::new();
+    let mut work: Vec<(&String, Scenario, PathBuf, Option<Baseline>)> = Vec::new();
     for spec in &specs {
         let sc = load(spec, &[])?;
         let path = args.baselines.join(format!("{}.json", sc.name));
@@ -66,6 +68,17 @@ pub fn check(args: CheckArgs, bless: bool) -> Result<Outcome> {
                 path.display(),
                 sc.name
             );
+        }
+        if bless {
+            if let Some((first, _, _, _)) = work.iter().find(|(_, o, _, _)| o.name == sc.name) {
+                bail!(
+                    "{first} and {spec} both name their scenario '{}': blessing both would write \
+                     one baseline, {}, twice and keep only the second; give each scenario its own \
+                     name (nothing was run)",
+                    sc.name,
+                    path.display()
+                );
+            }
         }
         work.push((spec, sc, path, stored));
     }
