@@ -349,16 +349,24 @@ impl Tree {
             joint_links.push((p, c));
         }
         // Every link has at most one parent, so following parents from any link either
-        // reaches a root or runs round a loop.
+        // reaches a root or runs round a loop. Each link is walked once: a walk stops at a link
+        // an earlier walk cleared (`done`), and a link met twice in the current walk (`on`,
+        // with its place in `path`) closes a loop, so the check is linear in the links (a
+        // walk per link with a search of its path was cubic in a long chain).
+        let mut done = vec![false; nl];
+        let mut on: Vec<Option<usize>> = vec![None; nl];
+        let mut path = Vec::new();
         for start in 0..nl {
-            let mut path = vec![start];
+            path.clear();
             let mut l = start;
-            while let Some(j) = parent_joint[l] {
-                l = joint_links[j].0;
-                if let Some(pos) = path.iter().position(|&x| x == l) {
+            loop {
+                if done[l] {
+                    break;
+                }
+                if let Some(pos) = on[l] {
                     let mut cycle: Vec<&str> = path[pos..]
                         .iter()
-                        .map(|&x| robot.links[x].name.as_str())
+                        .map(|&x: &usize| robot.links[x].name.as_str())
                         .collect();
                     cycle.push(&robot.links[l].name);
                     return Err(UrdfError::new(
@@ -372,7 +380,16 @@ impl Tree {
                         ),
                     ));
                 }
+                on[l] = Some(path.len());
                 path.push(l);
+                match parent_joint[l] {
+                    Some(j) => l = joint_links[j].0,
+                    None => break,
+                }
+            }
+            for &x in &path {
+                done[x] = true;
+                on[x] = None;
             }
         }
         // Without a loop, no root at all means no link at all.
@@ -818,7 +835,10 @@ impl Builder<'_> {
             path.push(j);
             g = group_of[tree.joint_links[j].0];
         }
-        let on_path: Vec<bool> = (0..robot.joints.len()).map(|j| path.contains(&j)).collect();
+        let mut on_path = vec![false; robot.joints.len()];
+        for &j in &path {
+            on_path[j] = true;
+        }
         let mut coords: Vec<usize> = path.iter().rev().copied().collect();
         coords.extend(
             (0..robot.joints.len())
