@@ -71,3 +71,8 @@ mod cli;
 /// Parameter sweeps: the grid, refusals before running, the CSV against `run`, threads.
 #[path = "suite/sweep.rs"]
 mod sweep;
+
+/// Hostile inputs, second round: meshes, devices and oversize files, grids, escapes, nesting,
+/// misleading messages, what a model may cost, interrupts.
+#[path = "suite/hostile_inputs.rs"]
+mod hostile_inputs;
