@@ -206,6 +206,8 @@ pub fn import(
     file: &Path,
     opts: &ImportOptions,
 ) -> Result<ImportedRobot, UrdfError> {
+    check_nesting(urdf_text)
+        .map_err(|rule| UrdfError::new(file, UrdfErrorKind::Parse, "document", rule))?;
     let robot = urdf_rs::read_from_string(urdf_text).map_err(|e| {
         UrdfError::new(
             file,
@@ -268,6 +270,87 @@ pub fn import(
         warnings,
     }
     .build(grasp, opts)
+}
+
+/// Deepest element nesting a URDF may have. A URDF nests 5 deep (`robot`, `link`, `visual`,
+/// `geometry`, `mesh`), a `<gazebo>` extension a few more; the XML parser recurses once per
+/// level, so a document nested thousands deep (16 000 levels are 113 kB) would overflow the
+/// stack and abort the process instead of failing.
+pub const MAX_XML_DEPTH: usize = 64;
+
+/// Refuses XML whose elements nest more than [`MAX_XML_DEPTH`] deep, before the parser sees it:
+/// one pass over the text counting open and close tags (comments, CDATA, processing
+/// instructions and declarations skipped, `>` inside quoted attribute values ignored). It
+/// judges nesting only; everything else (a tag never closed, bad syntax) is the parser's to
+/// report.
+fn check_nesting(text: &str) -> Result<(), String> {
+    let b = text.as_bytes();
+    let find = |from: usize, pat: &[u8]| {
+        b.get(from..)
+            .and_then(|rest| rest.windows(pat.len()).position(|w| w == pat))
+            .map(|p| from + p + pat.len())
+    };
+    let mut depth = 0usize;
+    let mut i = 0;
+    while let Some(p) = b.get(i..).and_then(|r| r.iter().position(|&c| c == b'<')) {
+        let at = i + p;
+        let rest = &b[at..];
+        let end = if rest.starts_with(b"<!--") {
+            find(at + 4, b"-->")
+        } else if rest.starts_with(b"<![CDATA[") {
+            find(at + 9, b"]]>")
+        } else if rest.starts_with(b"<?") {
+            find(at + 2, b"?>")
+        } else if rest.starts_with(b"<!") {
+            // A declaration; a DOCTYPE's internal subset may hold '>' inside brackets.
+            let mut brackets = 0usize;
+            rest.iter()
+                .position(|&c| {
+                    match c {
+                        b'[' => brackets += 1,
+                        b']' => brackets = brackets.saturating_sub(1),
+                        b'>' if brackets == 0 => return true,
+                        _ => {}
+                    }
+                    false
+                })
+                .map(|q| at + q + 1)
+        } else {
+            // A start or end tag: up to the '>' outside quotes.
+            let mut quote = None;
+            let close = rest.iter().position(|&c| {
+                match (quote, c) {
+                    (None, b'"' | b'\'') => quote = Some(c),
+                    (Some(q), c) if c == q => quote = None,
+                    (None, b'>') => return true,
+                    _ => {}
+                }
+                false
+            });
+            if let Some(q) = close {
+                if rest.get(1) == Some(&b'/') {
+                    depth = depth.saturating_sub(1);
+                } else if rest[q - 1] != b'/' {
+                    depth += 1;
+                    if depth > MAX_XML_DEPTH {
+                        let line = 1 + b[..at].iter().filter(|&&c| c == b'\n').count();
+                        return Err(format!(
+                            "elements nest more than {MAX_XML_DEPTH} deep (line {line}): a URDF \
+                             nests 5 deep (robot, link, visual, geometry, mesh), and a deeper \
+                             document is refused before it is parsed"
+                        ));
+                    }
+                }
+            }
+            close.map(|q| at + q + 1)
+        };
+        match end {
+            Some(e) => i = e,
+            // Unterminated: the parser says what is wrong.
+            None => break,
+        }
+    }
+    Ok(())
 }
 
 /// The validated topology of the URDF: every link has at most one parent, one root, no loop.

@@ -597,3 +597,46 @@ fn item12_bless_refuses_two_scenarios_of_one_name() {
     );
     std::fs::remove_dir_all(&dir).ok();
 }
+
+// ---------------------------------------------------------------------------------------------
+// Item 7: nesting
+// ---------------------------------------------------------------------------------------------
+
+/// Issue 18, item 7: a URDF nested 16 000 elements deep (113 kB) aborted the process with a
+/// stack overflow (exit 134). Now it is refused before it is parsed, naming the bound (exit
+/// 1); a URDF with an extension nested within the bound still loads, and comments, CDATA and
+/// `>` inside attribute values do not count as nesting.
+#[cfg(unix)]
+#[test]
+fn item7_a_urdf_nested_too_deep_is_refused_not_a_stack_overflow() {
+    use freefloat::scenario::urdf::{import, ImportOptions, UrdfErrorKind, MAX_XML_DEPTH};
+    let dir = scratch("nesting");
+    let deep = format!("{}{}", "<e>".repeat(16_000), "</e>".repeat(16_000));
+    std::fs::write(dir.join("deep.urdf"), chain_urdf(&deep)).unwrap();
+    let sc = urdf_scenario(&dir, "deep.urdf");
+    let ran = guarded(&["jacobian", sc.to_str().unwrap()], 60);
+    assert_eq!(ran.signal, None, "killed by a signal: {ran:?}");
+    assert_refused(
+        &ran,
+        &format!("elements nest more than {MAX_XML_DEPTH} deep"),
+    );
+    assert!(ran.stderr.contains("robot[0].urdf"), "{}", ran.stderr);
+
+    let opts = ImportOptions::new("r", "c");
+    let nest = |levels: usize, extra: &str| {
+        // robot > link > levels of <e>: the link's own depth is 2.
+        chain_urdf(&format!(
+            "{extra}{}{}",
+            "<e note='a > b'>".repeat(levels),
+            "</e>".repeat(levels)
+        ))
+    };
+    let within = nest(MAX_XML_DEPTH - 2, "<!-- <e><e><e> --><![CDATA[<e><e>]]>");
+    let r = import(&within, Path::new("within.urdf"), &opts);
+    assert!(r.is_ok(), "{MAX_XML_DEPTH} deep loads: {:?}", r.err());
+    let e = import(&nest(MAX_XML_DEPTH - 1, ""), Path::new("over.urdf"), &opts).unwrap_err();
+    println!("{e}");
+    assert_eq!(e.kind, UrdfErrorKind::Parse);
+    assert!(e.rule.contains(&format!("more than {MAX_XML_DEPTH} deep")));
+    std::fs::remove_dir_all(&dir).ok();
+}
