@@ -9,7 +9,7 @@ use super::plant::{analyze, Budget};
 use super::stats::{fitted_order, Stats};
 use crate::run::studies::ConvergenceRuns;
 use crate::run::Trajectory;
-use crate::scenario::Scenario;
+use crate::scenario::{Scenario, MAX_SUBSTEPS};
 use nalgebra::Vector6;
 
 /// One level of a convergence study.
@@ -124,7 +124,9 @@ pub fn short_of_target(figures: &Figures, target: f64) -> Vec<(FigureId, f64)> {
 /// values `e_c`, `e_f` at the two finest levels (substep lengths `h_c > h_f`): the figure is taken
 /// as `C h^p` with `p = ln(e_c / e_f) / ln(h_c / h_f)` (1 for rapier's first-order integrator),
 /// so `h* = h_f (target / e_f)^(1/p)` and the count is `ceil(T / h*)`. `None` where the figure
-/// does not fall with the substep between those levels (`p < 0.5`) or is zero at both.
+/// does not fall with the substep between those levels (`p < 0.5`) or is zero at both. A count
+/// beyond [`MAX_SUBSTEPS`], more than a sample may take (a target of 1e-300), is given as
+/// `MAX_SUBSTEPS + 1`: more than the limit.
 ///
 /// [`target`]: SubstepsForTarget::target
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
@@ -153,7 +155,14 @@ fn substeps_for(period: f64, coarse: (f64, f64), fine: (f64, f64), target: f64) 
         return None;
     }
     let h = hf * (target / ef).powf(1.0 / p);
-    Some(((period / h) - 1e-9).ceil().max(1.0) as usize)
+    let n = ((period / h) - 1e-9).ceil().max(1.0);
+    // Beyond what a sample may take the count says only "more": capped at one past the limit
+    // (a cast would saturate at 2^64-1, or wrap a NaN to 0).
+    Some(if n.is_finite() && n <= MAX_SUBSTEPS as f64 {
+        n as usize
+    } else {
+        MAX_SUBSTEPS + 1
+    })
 }
 
 /// The final object difference of `b` against `a`, as `b` minus `a`.

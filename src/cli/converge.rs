@@ -136,7 +136,11 @@ pub fn converge(args: ConvergeArgs) -> Result<Outcome> {
             );
         }
         let t = &study.substeps_for_target;
-        let show = |n: Option<usize>| n.map_or("does not converge".to_string(), |n| n.to_string());
+        let show = |n: Option<usize>| match n {
+            None => "does not converge".to_string(),
+            Some(n) if n > MAX_SUBSTEPS => format!("more than {MAX_SUBSTEPS}"),
+            Some(n) => n.to_string(),
+        };
         say!(
             "substeps per sample for <= {:e} (from the two finest levels, e = C h^p):",
             t.target

@@ -27,6 +27,19 @@ pub fn jacobian(args: JacobianArgs) -> Result<Outcome> {
         if let Some(bad) = a.iter().find(|x| !x.is_finite()) {
             bail!("--angles: {bad} is not a finite angle");
         }
+        let limit = freefloat::model::limits::MAX_LENGTH;
+        if let Some((x, j)) = a
+            .iter()
+            .zip(&sys.joints)
+            .find(|(x, j)| j.kind.from_user(**x).abs() > limit)
+        {
+            bail!(
+                "--angles: {x:e} {} for joint '{}' is beyond the {limit:e} rad (or m) a joint \
+                 coordinate may have (the model's length bound)",
+                j.kind.user_unit(),
+                j.name
+            );
+        }
         state.q = DVector::from_iterator(
             a.len(),
             a.iter().zip(&sys.joints).map(|(x, j)| j.kind.from_user(*x)),

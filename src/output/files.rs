@@ -62,6 +62,9 @@ pub struct OutputSet {
     stages: Vec<Stage>,
     files: Vec<(PathBuf, PathBuf)>,
     committed: bool,
+    /// Folders [`OutputSet::stage`] created, parents first: removed again, if empty, when the
+    /// set is dropped uncommitted (a failed or interrupted run leaves no folder behind).
+    created: Vec<PathBuf>,
 }
 
 /// Whether a process of this pid is alive (on other systems: assume it is).
@@ -143,7 +146,13 @@ impl OutputSet {
             Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
             _ => PathBuf::from("."),
         };
+        let missing: Vec<PathBuf> = dir
+            .ancestors()
+            .take_while(|a| !a.as_os_str().is_empty() && !a.exists())
+            .map(Path::to_path_buf)
+            .collect();
         std::fs::create_dir_all(&dir).map_err(io(&dir, "create the output folder"))?;
+        self.created.extend(missing.into_iter().rev());
         let same = |a: &Path, b: &Path| {
             a == b
                 || match (a.parent(), b.parent()) {
@@ -224,6 +233,10 @@ impl Drop for OutputSet {
         if !self.committed {
             for s in &self.stages {
                 let _ = std::fs::remove_dir_all(&s.tmp);
+            }
+            // Deepest first; remove_dir leaves a folder something else put a file in.
+            for d in self.created.iter().rev() {
+                let _ = std::fs::remove_dir(d);
             }
         }
     }

@@ -254,7 +254,8 @@ fn cap_meshes(bodies: &mut [Body], warnings: &mut Vec<String>) {
 const MAX_NAME: usize = 64;
 
 /// Checks that a scenario name can name files: one path component of letters, digits, `_`,
-/// `-` and `.`, not starting with `.`, at most [`MAX_NAME`] characters.
+/// `-` and `.`, not starting with `.` or `-`, not a device name Windows reserves (`CON`,
+/// `NUL`, `COM1`, ...), at most [`MAX_NAME`] characters.
 fn check_name(name: &str) -> Result<(), FieldError> {
     let portable = |c: char| c.is_ascii_alphanumeric() || matches!(c, '_' | '-' | '.');
     let rule = if name.trim().is_empty() {
@@ -264,15 +265,33 @@ fn check_name(name: &str) -> Result<(), FieldError> {
             "the name names the run's files: at most {MAX_NAME} characters, got {}",
             name.len()
         )
-    } else if name.starts_with('.') || !name.chars().all(portable) {
+    } else if name.starts_with(['.', '-']) || !name.chars().all(portable) {
         format!(
             "the name names the run's files: letters, digits, '_', '-' and '.' only, not \
-             starting with '.' (got {name:?})"
+             starting with '.' (a hidden file) or '-' (read as an option by other tools) \
+             (got {name:?})"
+        )
+    } else if is_reserved_device(name) {
+        format!(
+            "the name names the run's files, and {name:?} names a device on Windows (CON, \
+             PRN, AUX, NUL, COM1-9 and LPT1-9 are reserved, with any extension, in any case): \
+             choose another"
         )
     } else {
         return Ok(());
     };
     Err(FieldError::new("name", rule))
+}
+
+/// Whether `name` (before its first `.`, in any case) is a device name Windows reserves, so
+/// that `<name>.mcap` could not be created there.
+fn is_reserved_device(name: &str) -> bool {
+    let stem = name.split('.').next().unwrap_or("").to_ascii_uppercase();
+    matches!(stem.as_str(), "CON" | "PRN" | "AUX" | "NUL")
+        || (stem.len() == 4
+            && (stem.starts_with("COM") || stem.starts_with("LPT"))
+            && stem.as_bytes()[3].is_ascii_digit()
+            && stem.as_bytes()[3] != b'0')
 }
 
 fn unit_axis(a: [f64; 3], field: &str) -> Result<Unit<Vector3<f64>>, FieldError> {
@@ -323,7 +342,24 @@ fn initial_coordinate(link: &RawLink, field: &str) -> Result<(f64, f64), FieldEr
             "initial joint coordinate must be finite",
         ));
     }
+    check_coordinate(q, written, link.joint.user_unit())
+        .map_err(|rule| FieldError::new(format!("{field}.{own}"), rule))?;
     Ok((q, written))
+}
+
+/// Refuses an initial joint coordinate `q` (SI; `written` in `unit`) beyond the model's length
+/// bound, [`MAX_LENGTH`] metres or radians: the plants stop a run whose coordinates leave it as
+/// diverged, so such a start would be reported as an integration that blew up (and an angle of
+/// 1e300 deg has no digits left below a turn).
+pub(crate) fn check_coordinate(q: f64, written: f64, unit: &str) -> Result<(), String> {
+    if q.abs() > MAX_LENGTH {
+        return Err(format!(
+            "initial joint coordinate {written:e} {unit} is beyond the {MAX_LENGTH:e} rad (or m) \
+             a joint coordinate may have: the model's length bound, which the plants hold every \
+             coordinate to"
+        ));
+    }
+    Ok(())
 }
 
 /// Builds the validated scenario from the raw file.

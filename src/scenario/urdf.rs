@@ -90,6 +90,8 @@ pub enum UrdfErrorKind {
     LockOutOfLimits,
     /// An option value is unusable (not finite, a joint both locked and given an angle).
     InvalidOption,
+    /// A `<visual>`'s geometry is unusable (a mesh scale of 0, a box edge that is not > 0).
+    InvalidVisual,
 }
 
 /// Anything that makes a URDF unusable as a freefloat robot: the file, the element, the rule.
@@ -589,8 +591,61 @@ fn check_link(
         if !pose_is_finite(&v.origin) {
             return Err(err(format!("<visual> {k}: <origin> must be finite")));
         }
+        check_visual(&v.geometry).map_err(|rule| {
+            UrdfError::new(
+                file,
+                UrdfErrorKind::InvalidVisual,
+                format!("link '{}'", link.name),
+                format!("<visual> {k}: {rule}"),
+            )
+        })?;
     }
     Ok(())
+}
+
+/// Checks a visual's geometry, naming the attribute at fault: a mesh's `scale` finite and
+/// non-zero; a box's `size`, a cylinder's or sphere's `radius` and `length` finite, > 0 and at
+/// most the model's length bound (a capsule's `length` may be 0).
+fn check_visual(g: &urdf_rs::Geometry) -> Result<(), String> {
+    use crate::model::limits::MAX_LENGTH;
+    let positive = |x: f64| x.is_finite() && x > 0.0 && x <= MAX_LENGTH;
+    let bad = |what: &str, got: String| {
+        Err(format!(
+            "{what} must be finite, > 0 m and <= {MAX_LENGTH:e} m, got {got}"
+        ))
+    };
+    match g {
+        urdf_rs::Geometry::Mesh { scale: Some(s), .. }
+            if !s.0.iter().all(|x| x.is_finite() && *x != 0.0) =>
+        {
+            Err(format!(
+                "<mesh scale>: must be finite and non-zero, got {:?}",
+                s.0
+            ))
+        }
+        urdf_rs::Geometry::Box { size } if !size.0.iter().all(|&x| positive(x)) => {
+            bad("<box size>", format!("{:?}", size.0))
+        }
+        urdf_rs::Geometry::Cylinder { radius, .. } | urdf_rs::Geometry::Sphere { radius }
+            if !positive(*radius) =>
+        {
+            bad("radius", radius.to_string())
+        }
+        urdf_rs::Geometry::Capsule { radius, .. } if !positive(*radius) => {
+            bad("radius", radius.to_string())
+        }
+        urdf_rs::Geometry::Cylinder { length, .. } if !positive(*length) => {
+            bad("length", length.to_string())
+        }
+        urdf_rs::Geometry::Capsule { length, .. }
+            if !(length.is_finite() && (0.0..=MAX_LENGTH).contains(length)) =>
+        {
+            Err(format!(
+                "length must be finite, >= 0 m and <= {MAX_LENGTH:e} m, got {length}"
+            ))
+        }
+        _ => Ok(()),
+    }
 }
 
 /// Checks a joint: finite origin; for movable joints a finite non-zero axis and ordered limits;
@@ -760,10 +815,13 @@ fn joint_motions(
         .about(option)
     };
     for (key, &value) in &opts.angles {
-        movable("angles_deg", key)?;
+        let j = movable("angles_deg", key)?;
         if !value.is_finite() {
             return Err(invalid("angles_deg", key, "the value must be finite"));
         }
+        let kind = kind_of(&robot.joints[j].joint_type);
+        super::build::check_coordinate(kind.from_user(value), value, kind.user_unit())
+            .map_err(|rule| invalid("angles_deg", key, &rule))?;
         if opts.lock.contains_key(key) {
             return Err(invalid(
                 "angles_deg",

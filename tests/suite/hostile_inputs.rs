@@ -640,3 +640,198 @@ fn item7_a_urdf_nested_too_deep_is_refused_not_a_stack_overflow() {
     assert!(e.rule.contains(&format!("more than {MAX_XML_DEPTH} deep")));
     std::fs::remove_dir_all(&dir).ok();
 }
+
+// ---------------------------------------------------------------------------------------------
+// Item 13: messages that say what is wrong
+// ---------------------------------------------------------------------------------------------
+
+/// The error of loading preset `name` with `set`, as text.
+fn load_error(name: &str, set: &[&str]) -> String {
+    let set: Vec<String> = set.iter().map(|s| s.to_string()).collect();
+    let e = freefloat::scenario::load(name, &set).expect_err("refused");
+    println!("{e}");
+    e.to_string()
+}
+
+/// Issue 18, item 13: a 1e300 deg initial angle ran and was reported as "diverged ... its
+/// integration blew up". Now it is refused as input, naming the field and the model's bound,
+/// for a link written in the scenario, a URDF joint and `jacobian --angles`.
+#[test]
+fn item13_a_huge_initial_angle_is_an_input_error_not_a_divergence() {
+    let r = support::freefloat(&[
+        "run",
+        "ro",
+        "--set",
+        "robot[0].link[0].angle_deg=1e300",
+        "--out",
+        scratch("huge-angle").join("out").to_str().unwrap(),
+    ]);
+    let err = String::from_utf8_lossy(&r.stderr);
+    println!("{err}");
+    assert_eq!(r.status.code(), Some(1), "{err}");
+    assert!(!err.contains("diverged"), "{err}");
+    assert!(
+        err.contains("robot[0].link[0] 'robot1/link1'.angle_deg")
+            && err.contains("is beyond the 1e9 rad (or m) a joint coordinate may have"),
+        "{err}"
+    );
+    // Just beyond the bound (6e10 deg = 1.05e9 rad) is refused; just within it loads.
+    let e = load_error("ro", &["robot[0].link[0].angle_deg=-6e10"]);
+    assert!(e.contains("-6e10 deg is beyond the 1e9 rad"), "{e}");
+    assert!(freefloat::scenario::load("ro", &["robot[0].link[0].angle_deg=5e10".into()]).is_ok());
+
+    let dir = scratch("huge-urdf-angle");
+    std::fs::write(dir.join("robot.urdf"), chain_urdf("")).unwrap();
+    let path = urdf_scenario(&dir, "robot.urdf");
+    let e = Scenario::from_file(&path, &["robot[0].angles_deg.j1=1e300".into()]).unwrap_err();
+    println!("{e}");
+    assert!(e.to_string().contains("robot[0].angles_deg"), "{e}");
+    assert!(
+        e.to_string().contains("1e300 deg is beyond the 1e9 rad"),
+        "{e}"
+    );
+
+    let r = support::freefloat(&["jacobian", "ro", "--angles=1e300,0,0"]);
+    let err = String::from_utf8_lossy(&r.stderr);
+    println!("{err}");
+    assert_eq!(r.status.code(), Some(1), "{err}");
+    assert!(err.contains("--angles: 1e300 deg for joint 'robot1/joint1' is beyond"));
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+/// Issue 18, item 13: a log cut inside a record whose declared length is 2^64-1 was described
+/// as "declares 8 bytes (41 present)": the length plus its 9-byte prefix wrapped. Now the
+/// declared size is printed exactly.
+#[test]
+fn item13_a_forged_length_of_a_cut_record_does_not_wrap() {
+    use freefloat::output::mcap::inspect_bytes;
+    let mut b = mcap::MAGIC.to_vec();
+    // Header record: profile "", library "hostile".
+    let mut header = 0u32.to_le_bytes().to_vec();
+    header.extend(7u32.to_le_bytes());
+    header.extend(b"hostile");
+    b.push(0x01);
+    b.extend((header.len() as u64).to_le_bytes());
+    b.extend(header);
+    let start = b.len();
+    // A channel record declaring 2^64-1 bytes, then 32 bytes and the end of the file.
+    b.push(0x04);
+    b.extend(u64::MAX.to_le_bytes());
+    b.extend([0u8; 32]);
+    let ins = inspect_bytes(Path::new("cut.mcap"), &b).expect("a cut log reads");
+    let t = ins.truncation.expect("a truncation");
+    let text = t.to_string();
+    println!("{text}");
+    assert!(
+        text.contains(&format!(
+            "starts at byte {start} and declares 18446744073709551624 bytes (41 present)"
+        )),
+        "{text}"
+    );
+}
+
+/// Issue 18, item 13: `converge --target 1e-300` printed 18446744073709551615 substeps (a
+/// saturated cast). Now a count beyond what a sample may take is "more than 10000".
+#[test]
+fn item13_converge_to_an_unreachable_target_says_more_than_the_limit() {
+    let out = scratch("converge-target");
+    let r = support::freefloat(&[
+        "converge",
+        "ro",
+        "--substeps",
+        "1,2",
+        "--target",
+        "1e-300",
+        "--set",
+        "task.duration=0.2",
+        "--set",
+        "task.hold=0.0",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let text = String::from_utf8_lossy(&r.stdout);
+    println!("{text}\n{}", String::from_utf8_lossy(&r.stderr));
+    assert!(r.status.success());
+    assert!(!text.contains("18446744073709551615"), "{text}");
+    assert!(text.contains("more than 10000"), "{text}");
+    std::fs::remove_dir_all(&out).ok();
+}
+
+/// Issue 18, item 13: a mesh scale of 0 was reported against the body's `.size`. Now the
+/// URDF's own attribute is named (`<mesh scale>`), with the visual it belongs to.
+#[test]
+fn item13_a_bad_mesh_scale_names_the_scale() {
+    use freefloat::scenario::urdf::{import, ImportOptions, UrdfErrorKind};
+    let dir = scratch("mesh-scale");
+    std::fs::write(dir.join("m.stl"), b"solid m\nendsolid m\n").unwrap();
+    let urdf = chain_urdf(
+        r#"<visual><geometry><mesh filename="m.stl" scale="0 1 1"/></geometry></visual>"#,
+    );
+    std::fs::write(dir.join("robot.urdf"), &urdf).unwrap();
+    let e = import(
+        &urdf,
+        &dir.join("robot.urdf"),
+        &ImportOptions::new("r", "c"),
+    )
+    .unwrap_err();
+    println!("{e}");
+    assert_eq!(e.kind, UrdfErrorKind::InvalidVisual);
+    let e = Scenario::from_file(&urdf_scenario(&dir, "robot.urdf"), &[])
+        .unwrap_err()
+        .to_string();
+    println!("{e}");
+    assert!(e.contains("link 'a': <visual> 0: <mesh scale>: must be finite and non-zero"));
+    assert!(!e.contains(".size"), "{e}");
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+/// Issue 18, item 13: a run that failed left the `--out` folder it had created, empty. Now a
+/// run refused at its outputs (its log's folder is a file) leaves no folder it made.
+#[test]
+fn item13_a_failed_run_leaves_no_folder_it_created() {
+    let dir = scratch("failed-run-folder");
+    std::fs::write(dir.join("file"), b"not a folder").unwrap();
+    let out = dir.join("new/out");
+    let log = dir.join("file/ro.mcap");
+    let r = support::freefloat(&[
+        "run",
+        "ro",
+        "--set",
+        "task.duration=0.2",
+        "--set",
+        "task.hold=0.0",
+        "--out",
+        out.to_str().unwrap(),
+        "--log",
+        log.to_str().unwrap(),
+    ]);
+    let err = String::from_utf8_lossy(&r.stderr);
+    println!("{err}");
+    assert_eq!(r.status.code(), Some(1), "{err}");
+    assert_eq!(
+        entries(&dir),
+        ["file"],
+        "the failed run left {:?}",
+        entries(&dir)
+    );
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+/// Issue 18, item 13: names like `-rf` and `CON` were accepted as scenario names, which name
+/// the run's files. Now each is refused with the rule; names merely like them load.
+#[test]
+fn item13_names_that_are_options_or_devices_are_refused() {
+    for bad in [
+        "-rf", "--help", "CON", "con", "nul.x", "Com1", "LPT9", "aux",
+    ] {
+        let e = load_error("ro", &[&format!("name=\"{bad}\"")]);
+        assert!(e.contains("name: the name names the run's files"), "{e}");
+    }
+    for good in ["ro-rf", "console", "com0", "lpt10", "nullspace", "a-"] {
+        let set = vec![format!("name=\"{good}\"")];
+        assert!(
+            freefloat::scenario::load("ro", &set).is_ok(),
+            "{good} is a fine name"
+        );
+    }
+}

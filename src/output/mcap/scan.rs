@@ -187,8 +187,9 @@ impl fmt::Display for Truncation {
                 f,
                 " inside a {record} record that starts at byte {offset} and declares {} bytes \
                  ({} present)",
-                len + PREFIX as u64,
-                self.file_size - offset
+                // In u128: a forged length of 2^64-1 plus the prefix does not wrap.
+                u128::from(*len) + PREFIX as u128,
+                self.file_size.saturating_sub(*offset)
             )?,
             Some(CutRecord { record, offset, .. }) => write!(
                 f,
