@@ -216,6 +216,91 @@ pub const MAX_SAMPLES: usize = 500_000;
 /// is honoured between samples.
 pub const MAX_SUBSTEPS: usize = 10_000;
 
+/// Most joints (coordinates) a model may have: space robots have 6 to 50; a 5 000-joint chain
+/// is a mistake or an attack, refused before anything is built. (What a sample of the model
+/// costs is bounded too, [`MAX_SAMPLE_WORK`].)
+pub const MAX_JOINTS: usize = 64;
+
+/// Most engine work one sample may take, in units of about 0.25 us (measured on the project's
+/// 2-core machine under load): a sample of `n` joints, `b` bodies, `s` substeps and `p` PGS
+/// iterations costs `(1 + n) s (p b + n^3 / 16)` units. rapier's impulse solver costs `s p b`
+/// per step; its multibody rebuilds its mass matrix, `n^3 / 16` in the same units, every
+/// substep; and a probed sample (the first, middle and last) steps a copy of each engine once
+/// per joint on top of its own step. Ctrl-C is honoured between samples (rapier's substeps run
+/// inside one call), so this bound, about a second, is what makes it act within one. The
+/// shipped scenarios take 16 000 to 150 000 units; `rorr` with 10 000 substeps and 1 000 PGS
+/// iterations (101 s to stop on Ctrl-C) would take 1.0e9.
+pub const MAX_SAMPLE_WORK: f64 = 4e6;
+
+/// The engine work of one sample ([`MAX_SAMPLE_WORK`]) and its formula, for messages.
+fn sample_work(joints: usize, bodies: usize, substeps: usize, pgs: usize) -> (f64, String) {
+    let (n, b, s, p) = (joints as f64, bodies as f64, substeps as f64, pgs as f64);
+    let work = (1.0 + n) * s * (p * b + n.powi(3) / 16.0);
+    let formula = format!(
+        "(1 + {joints} joints) x {substeps} substeps x ({pgs} PGS iterations x {bodies} bodies \
+         + {joints}^3 / 16)"
+    );
+    (work, formula)
+}
+
+/// Most bodies a model may have: the object and one body per joint (a tree rooted at the
+/// object).
+pub const MAX_BODIES: usize = MAX_JOINTS + 1;
+
+/// Most visuals (boxes, cylinders, meshes) a model may have: each is drawn in every sample's
+/// scene of the log, so they bound the log's size per sample.
+pub const MAX_VISUALS: usize = 4096;
+
+/// Refuses a model beyond [`MAX_JOINTS`], [`MAX_BODIES`] or [`MAX_VISUALS`], naming the robot
+/// or body that crosses the limit.
+fn check_cost(
+    robots: &[Robot],
+    bodies: &[Body],
+    body_fields: &[String],
+    raw_robots: &[RawRobot],
+) -> Result<(), FieldError> {
+    let mut joints = 0usize;
+    for (r, robot) in robots.iter().enumerate() {
+        joints += robot.joints.len();
+        if joints > MAX_JOINTS {
+            return Err(FieldError::new(
+                format!("robot[{r}] '{}'", raw_robots[r].name),
+                format!(
+                    "with its {} joints the model has {joints}, more than the {MAX_JOINTS} a \
+                     model may have (space robots have 6 to 50; a sample's cost grows with the \
+                     fourth power of the joints)",
+                    robot.joints.len()
+                ),
+            ));
+        }
+    }
+    if bodies.len() > MAX_BODIES {
+        return Err(FieldError::new(
+            body_fields[MAX_BODIES].clone(),
+            format!(
+                "the model has {} bodies, more than the {MAX_BODIES} a model may have (the \
+                 object and one per joint)",
+                bodies.len()
+            ),
+        ));
+    }
+    let mut visuals = 0usize;
+    for (b, body) in bodies.iter().enumerate() {
+        visuals += body.visuals.len();
+        if visuals > MAX_VISUALS {
+            return Err(FieldError::new(
+                body_fields[b].clone(),
+                format!(
+                    "with its {} visuals the model has {visuals}, more than the {MAX_VISUALS} a \
+                     model may have (every sample's scene in the log draws each one)",
+                    body.visuals.len()
+                ),
+            ));
+        }
+    }
+    Ok(())
+}
+
 /// Leaves out the mesh visuals past [`MESHES_MAX_BYTES`] of embedded mesh bytes, in body
 /// order. Every visual counts its file's size, since each one's `ModelPrimitive` carries the
 /// bytes in the log (the file itself is read once); a file that did not fit is left out for
@@ -569,6 +654,7 @@ pub(crate) fn build(
         };
         FieldError::new(field, e.rule)
     };
+    check_cost(&robots, &bodies, &body_fields, &raw.robots)?;
     cap_meshes(&mut bodies, &mut warnings);
     let system = System::new(raw.name.clone(), bodies, joints, robots).map_err(field_of)?;
     massless_warnings(&system, &body_fields, &mut warnings);
@@ -602,6 +688,22 @@ pub(crate) fn build(
                 ),
             ));
         }
+    }
+    let (work, formula) = sample_work(
+        system.dof(),
+        system.bodies.len(),
+        engine.substeps,
+        engine.pgs_iterations,
+    );
+    if work > MAX_SAMPLE_WORK {
+        return Err(FieldError::new(
+            "engine.substeps",
+            format!(
+                "a sample would take {work:.2e} units of engine work, {formula}, more than the \
+                 {MAX_SAMPLE_WORK:e} (about a second) a sample may take: Ctrl-C is honoured \
+                 between samples; fewer substeps, PGS iterations or joints"
+            ),
+        ));
     }
     let samples = run_samples(&raw.task, control.period)?;
     let longest = control

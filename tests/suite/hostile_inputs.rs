@@ -835,3 +835,147 @@ fn item13_names_that_are_options_or_devices_are_refused() {
         );
     }
 }
+
+// ---------------------------------------------------------------------------------------------
+// Item 9: what a model may cost, and Ctrl-C within a second
+// ---------------------------------------------------------------------------------------------
+
+/// A URDF chain of `n` revolute joints from `base` to `tool` (one box per link).
+fn long_chain(n: usize) -> String {
+    let mut parts = vec![link("base", "")];
+    let mut prev = "base".to_string();
+    for i in 0..n {
+        let name = format!("l{i}");
+        parts.push(link(
+            &name,
+            r#"<visual><geometry><box size="0.1 0.02 0.02"/></geometry></visual>"#,
+        ));
+        parts.push(joint(&format!("j{i}"), "revolute", &prev, &name));
+        prev = name;
+    }
+    parts.push(link("c", ""));
+    parts.push(joint("jt", "fixed", &prev, "c"));
+    format!(r#"<robot name="t">{}</robot>"#, parts.concat())
+}
+
+/// Issue 18, item 9: a 5 000-joint URDF loaded (15.5 s) and ran at 43 s a sample, deaf to
+/// Ctrl-C meanwhile; `rorr` with 10 000 substeps and 1 000 PGS iterations took 101 s to act on
+/// SIGINT. Now a model beyond the joint and visual limits, and settings whose sample would cost
+/// more than the bound, are refused before anything runs: exit 1, the limit in the message.
+#[cfg(unix)]
+#[test]
+fn item9_a_model_or_a_sample_beyond_its_cost_is_refused() {
+    use freefloat::scenario::{MAX_JOINTS, MAX_VISUALS};
+    let dir = scratch("cost");
+    std::fs::write(dir.join("chain.urdf"), long_chain(5000)).unwrap();
+    let sc = urdf_scenario(&dir, "chain.urdf");
+    assert_refused(
+        &guarded(&["jacobian", sc.to_str().unwrap()], 120),
+        &format!("with its 5000 joints the model has 5000, more than the {MAX_JOINTS}"),
+    );
+    // Within the joint limit, at the limit of visuals plus one.
+    let many =
+        r#"<visual><geometry><box size="0.1 0.1 0.1"/></geometry></visual>"#.repeat(MAX_VISUALS);
+    std::fs::write(dir.join("visuals.urdf"), chain_urdf(&many)).unwrap();
+    let e = Scenario::from_file(&urdf_scenario(&dir, "visuals.urdf"), &[])
+        .unwrap_err()
+        .to_string();
+    println!("{e}");
+    // The object's box and the link's visuals.
+    assert!(
+        e.contains(&format!(
+            "the model has {}, more than the {MAX_VISUALS}",
+            MAX_VISUALS + 1
+        )),
+        "{e}"
+    );
+    let ran = guarded(
+        &[
+            "run",
+            "validation/scenarios/rorr.toml",
+            "--engine",
+            "impulse",
+            "--set",
+            "engine.substeps=10000",
+            "--set",
+            "engine.pgs_iterations=1000",
+            "--out",
+            dir.join("out").to_str().unwrap(),
+        ],
+        60,
+    );
+    assert_refused(&ran, "engine.substeps: a sample would take 1.00e9 units");
+    assert!(!dir.join("out").exists());
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+/// Issue 18, item 9: Ctrl-C waited for the sample. Now the costliest sample a scenario may
+/// have is bounded, so SIGINT sent while a sweep runs `rorr` at the bound (1 000 substeps, 35
+/// PGS iterations on the impulse plant: 3.96e6 of the 4e6 units) stops it with exit 130,
+/// leaving no `--out` (the sweep created it). The signal is sent once the sweep has staged its
+/// outputs, which it does after installing its handler and before the variant runs; the guard
+/// (30 s from the signal) is against a hang, the variant it interrupts would take hours.
+#[cfg(unix)]
+#[test]
+fn item9_sigint_is_honoured_within_a_sample_at_the_cost_bound() {
+    let dir = scratch("sigint-cost");
+    let out = dir.join("out");
+    let mut child = support::bin()
+        .args([
+            "sweep",
+            "validation/scenarios/rorr.toml",
+            "--engine",
+            "impulse",
+            "--vary",
+            "task.hold=300:300:1",
+            "--set",
+            "engine.substeps=1000",
+            "--set",
+            "engine.pgs_iterations=35",
+            "--threads",
+            "1",
+            "--out",
+        ])
+        .arg(&out)
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    loop {
+        std::thread::sleep(std::time::Duration::from_millis(20));
+        if entries(&out)
+            .iter()
+            .any(|e| e.starts_with(".freefloat-stage-"))
+        {
+            break;
+        }
+        assert!(
+            child.try_wait().unwrap().is_none(),
+            "the sweep ended before it staged its outputs"
+        );
+    }
+    // SAFETY: signalling our own child.
+    unsafe { libc::kill(child.id() as libc::pid_t, libc::SIGINT) };
+    let signalled = std::time::Instant::now();
+    let status = loop {
+        if let Some(s) = child.try_wait().unwrap() {
+            break s;
+        }
+        if signalled.elapsed() > std::time::Duration::from_secs(30) {
+            child.kill().unwrap();
+            child.wait().unwrap();
+            panic!("SIGINT not honoured 30 s after it was sent");
+        }
+        std::thread::sleep(std::time::Duration::from_millis(10));
+    };
+    let mut err = String::new();
+    std::io::Read::read_to_string(&mut child.stderr.take().unwrap(), &mut err).unwrap();
+    println!(
+        "SIGINT honoured after {:.2} s: {:?}\n{err}",
+        signalled.elapsed().as_secs_f64(),
+        status.code()
+    );
+    assert_eq!(status.code(), Some(130), "{err}");
+    assert!(!out.exists(), "left {:?}", entries(&out));
+    std::fs::remove_dir_all(&dir).ok();
+}
