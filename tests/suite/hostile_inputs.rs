@@ -39,6 +39,8 @@ struct Ran {
 /// is killed and the test fails), its output captured in files (no pipe to fill) and its peak
 /// memory read from `wait4`.
 #[cfg(unix)]
+// The child is reaped by wait4 (which also reports its peak memory), not by Child::wait.
+#[allow(clippy::zombie_processes)]
 fn guarded(args: &[&str], guard_s: u64) -> Ran {
     use std::sync::atomic::{AtomicUsize, Ordering};
     static NEXT: AtomicUsize = AtomicUsize::new(0);
