@@ -660,14 +660,21 @@ fn load_error(name: &str, set: &[&str]) -> String {
 /// for a link written in the scenario, a URDF joint and `jacobian --angles`.
 #[test]
 fn item13_a_huge_initial_angle_is_an_input_error_not_a_divergence() {
+    let out = scratch("huge-angle");
     let r = support::freefloat(&[
         "run",
         "ro",
         "--set",
         "robot[0].link[0].angle_deg=1e300",
         "--out",
-        scratch("huge-angle").join("out").to_str().unwrap(),
+        out.join("out").to_str().unwrap(),
     ]);
+    assert!(
+        entries(&out).is_empty(),
+        "the refused run wrote {:?}",
+        entries(&out)
+    );
+    std::fs::remove_dir_all(&out).ok();
     let err = String::from_utf8_lossy(&r.stderr);
     println!("{err}");
     assert_eq!(r.status.code(), Some(1), "{err}");
