@@ -75,3 +75,8 @@ mod sweep;
 /// Physical properties pinned without any baseline: oracles computed another way, in 3-D.
 #[path = "suite/physics.rs"]
 mod physics;
+
+/// Hostile inputs, second round: meshes, devices and oversize files, grids, escapes, nesting,
+/// misleading messages, what a model may cost, interrupts.
+#[path = "suite/hostile_inputs.rs"]
+mod hostile_inputs;

@@ -4,17 +4,20 @@
 //! is translated back to the file's field here.
 
 use super::format::{RawLink, RawRobot, RawScenario, RawTask};
+use super::read::MESHES_MAX_BYTES;
 use super::urdf::{self, combine, ImportOptions, ImportedRobot};
 use super::Scenario;
 use crate::algorithms::gjm::InterestPoint;
 use crate::control::{ControlConfig, CourseSpec, TaskSpace};
 use crate::model::limits::{check_magnitude, MAX_LENGTH};
+use crate::model::Shape;
 use crate::model::{validate_body, At, Body, Joint, ModelError, Robot, System, Visual};
 use crate::plant::analytic::AnalyticSettings;
 use crate::plant::rapier::EngineSettings;
 use crate::plant::PlantSettings;
 use crate::state::State;
 use nalgebra::{DVector, Isometry3, Translation3, Unit, UnitQuaternion, Vector3};
+use std::collections::HashSet;
 use std::path::{Path, PathBuf};
 
 /// A field of the file and the rule it breaks; for a URDF robot, also the URDF file and its
@@ -120,7 +123,7 @@ fn import_robot(
     let rpy = robot.rpy_deg.unwrap_or([0.0; 3]);
     length(&position, &format!("robot[{r}].position"))?;
     finite(&rpy, &format!("robot[{r}].rpy_deg"))?;
-    let text = std::fs::read_to_string(&file)
+    let text = super::read::read_text_capped(&file, super::read::URDF_MAX_BYTES, "URDF")
         .map_err(|e| FieldError::in_urdf(&field, &file, "file", format!("cannot be read: {e}")))?;
     let opts = ImportOptions {
         robot_name: robot.name.clone(),
@@ -213,11 +216,131 @@ pub const MAX_SAMPLES: usize = 500_000;
 /// is honoured between samples.
 pub const MAX_SUBSTEPS: usize = 10_000;
 
+/// Most joints (coordinates) a model may have: space robots have 6 to 50; a 5 000-joint chain
+/// is a mistake or an attack, refused before anything is built. (What a sample of the model
+/// costs is bounded too, [`MAX_SAMPLE_WORK`].)
+pub const MAX_JOINTS: usize = 64;
+
+/// Most engine work one sample may take, in units of about 0.25 us (measured on the project's
+/// 2-core machine under load): a sample of `n` joints, `b` bodies, `s` substeps and `p` PGS
+/// iterations costs `(1 + n) s (p b + n^3 / 16)` units. rapier's impulse solver costs `s p b`
+/// per step; its multibody rebuilds its mass matrix, `n^3 / 16` in the same units, every
+/// substep; and a probed sample (the first, middle and last) steps a copy of each engine once
+/// per joint on top of its own step. Ctrl-C is honoured between samples (rapier's substeps run
+/// inside one call), so this bound, about a second, is what makes it act within one. The
+/// shipped scenarios take 16 000 to 150 000 units; `rorr` with 10 000 substeps and 1 000 PGS
+/// iterations (101 s to stop on Ctrl-C) would take 1.0e9.
+pub const MAX_SAMPLE_WORK: f64 = 4e6;
+
+/// The engine work of one sample ([`MAX_SAMPLE_WORK`]) and its formula, for messages.
+fn sample_work(joints: usize, bodies: usize, substeps: usize, pgs: usize) -> (f64, String) {
+    let (n, b, s, p) = (joints as f64, bodies as f64, substeps as f64, pgs as f64);
+    let work = (1.0 + n) * s * (p * b + n.powi(3) / 16.0);
+    let formula = format!(
+        "(1 + {joints} joints) x {substeps} substeps x ({pgs} PGS iterations x {bodies} bodies \
+         + {joints}^3 / 16)"
+    );
+    (work, formula)
+}
+
+/// Most bodies a model may have: the object and one body per joint (a tree rooted at the
+/// object).
+pub const MAX_BODIES: usize = MAX_JOINTS + 1;
+
+/// Most visuals (boxes, cylinders, meshes) a model may have: each is drawn in every sample's
+/// scene of the log, so they bound the log's size per sample.
+pub const MAX_VISUALS: usize = 4096;
+
+/// Refuses a model beyond [`MAX_JOINTS`], [`MAX_BODIES`] or [`MAX_VISUALS`], naming the robot
+/// or body that crosses the limit.
+fn check_cost(
+    robots: &[Robot],
+    bodies: &[Body],
+    body_fields: &[String],
+    raw_robots: &[RawRobot],
+) -> Result<(), FieldError> {
+    let mut joints = 0usize;
+    for (r, robot) in robots.iter().enumerate() {
+        joints += robot.joints.len();
+        if joints > MAX_JOINTS {
+            return Err(FieldError::new(
+                format!("robot[{r}] '{}'", raw_robots[r].name),
+                format!(
+                    "with its {} joints the model has {joints}, more than the {MAX_JOINTS} a \
+                     model may have (space robots have 6 to 50; a sample's cost grows with the \
+                     fourth power of the joints)",
+                    robot.joints.len()
+                ),
+            ));
+        }
+    }
+    if bodies.len() > MAX_BODIES {
+        return Err(FieldError::new(
+            body_fields[MAX_BODIES].clone(),
+            format!(
+                "the model has {} bodies, more than the {MAX_BODIES} a model may have (the \
+                 object and one per joint)",
+                bodies.len()
+            ),
+        ));
+    }
+    let mut visuals = 0usize;
+    for (b, body) in bodies.iter().enumerate() {
+        visuals += body.visuals.len();
+        if visuals > MAX_VISUALS {
+            return Err(FieldError::new(
+                body_fields[b].clone(),
+                format!(
+                    "with its {} visuals the model has {visuals}, more than the {MAX_VISUALS} a \
+                     model may have (every sample's scene in the log draws each one)",
+                    body.visuals.len()
+                ),
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// Leaves out the mesh visuals past [`MESHES_MAX_BYTES`] of embedded mesh bytes, in body
+/// order. Every visual counts its file's size, since each one's `ModelPrimitive` carries the
+/// bytes in the log (the file itself is read once); a file that did not fit is left out for
+/// every later visual too, with one warning naming its size, the total it would have made and
+/// the cap.
+fn cap_meshes(bodies: &mut [Body], warnings: &mut Vec<String>) {
+    let mut left_out: HashSet<PathBuf> = HashSet::new();
+    let mut total = 0u64;
+    for body in bodies {
+        body.visuals.retain(|v| {
+            let Shape::Mesh { path, .. } = &v.shape else {
+                return true;
+            };
+            if left_out.contains(path) {
+                return false;
+            }
+            let size = std::fs::metadata(path).map_or(0, |m| m.len());
+            if total.saturating_add(size) > MESHES_MAX_BYTES {
+                warnings.push(format!(
+                    "body '{}': mesh {} ({size} bytes) is not drawn: with it the meshes would \
+                     total {} bytes, more than the {MESHES_MAX_BYTES} bytes a log embeds",
+                    body.name,
+                    path.display(),
+                    total.saturating_add(size)
+                ));
+                left_out.insert(path.clone());
+                return false;
+            }
+            total += size;
+            true
+        });
+    }
+}
+
 /// Longest scenario name: it names files.
 const MAX_NAME: usize = 64;
 
 /// Checks that a scenario name can name files: one path component of letters, digits, `_`,
-/// `-` and `.`, not starting with `.`, at most [`MAX_NAME`] characters.
+/// `-` and `.`, not starting with `.` or `-`, not a device name Windows reserves (`CON`,
+/// `NUL`, `COM1`, ...), at most [`MAX_NAME`] characters.
 fn check_name(name: &str) -> Result<(), FieldError> {
     let portable = |c: char| c.is_ascii_alphanumeric() || matches!(c, '_' | '-' | '.');
     let rule = if name.trim().is_empty() {
@@ -227,15 +350,33 @@ fn check_name(name: &str) -> Result<(), FieldError> {
             "the name names the run's files: at most {MAX_NAME} characters, got {}",
             name.len()
         )
-    } else if name.starts_with('.') || !name.chars().all(portable) {
+    } else if name.starts_with(['.', '-']) || !name.chars().all(portable) {
         format!(
             "the name names the run's files: letters, digits, '_', '-' and '.' only, not \
-             starting with '.' (got {name:?})"
+             starting with '.' (a hidden file) or '-' (read as an option by other tools) \
+             (got {name:?})"
+        )
+    } else if is_reserved_device(name) {
+        format!(
+            "the name names the run's files, and {name:?} names a device on Windows (CON, \
+             PRN, AUX, NUL, COM1-9 and LPT1-9 are reserved, with any extension, in any case): \
+             choose another"
         )
     } else {
         return Ok(());
     };
     Err(FieldError::new("name", rule))
+}
+
+/// Whether `name` (before its first `.`, in any case) is a device name Windows reserves, so
+/// that `<name>.mcap` could not be created there.
+fn is_reserved_device(name: &str) -> bool {
+    let stem = name.split('.').next().unwrap_or("").to_ascii_uppercase();
+    matches!(stem.as_str(), "CON" | "PRN" | "AUX" | "NUL")
+        || (stem.len() == 4
+            && (stem.starts_with("COM") || stem.starts_with("LPT"))
+            && stem.as_bytes()[3].is_ascii_digit()
+            && stem.as_bytes()[3] != b'0')
 }
 
 fn unit_axis(a: [f64; 3], field: &str) -> Result<Unit<Vector3<f64>>, FieldError> {
@@ -286,7 +427,24 @@ fn initial_coordinate(link: &RawLink, field: &str) -> Result<(f64, f64), FieldEr
             "initial joint coordinate must be finite",
         ));
     }
+    check_coordinate(q, written, link.joint.user_unit())
+        .map_err(|rule| FieldError::new(format!("{field}.{own}"), rule))?;
     Ok((q, written))
+}
+
+/// Refuses an initial joint coordinate `q` (SI; `written` in `unit`) beyond the model's length
+/// bound, [`MAX_LENGTH`] metres or radians: the plants stop a run whose coordinates leave it as
+/// diverged, so such a start would be reported as an integration that blew up (and an angle of
+/// 1e300 deg has no digits left below a turn).
+pub(crate) fn check_coordinate(q: f64, written: f64, unit: &str) -> Result<(), String> {
+    if q.abs() > MAX_LENGTH {
+        return Err(format!(
+            "initial joint coordinate {written:e} {unit} is beyond the {MAX_LENGTH:e} rad (or m) \
+             a joint coordinate may have: the model's length bound, which the plants hold every \
+             coordinate to"
+        ));
+    }
+    Ok(())
 }
 
 /// Builds the validated scenario from the raw file.
@@ -496,6 +654,8 @@ pub(crate) fn build(
         };
         FieldError::new(field, e.rule)
     };
+    check_cost(&robots, &bodies, &body_fields, &raw.robots)?;
+    cap_meshes(&mut bodies, &mut warnings);
     let system = System::new(raw.name.clone(), bodies, joints, robots).map_err(field_of)?;
     massless_warnings(&system, &body_fields, &mut warnings);
     let warnings: Vec<String> = warnings
@@ -528,6 +688,22 @@ pub(crate) fn build(
                 ),
             ));
         }
+    }
+    let (work, formula) = sample_work(
+        system.dof(),
+        system.bodies.len(),
+        engine.substeps,
+        engine.pgs_iterations,
+    );
+    if work > MAX_SAMPLE_WORK {
+        return Err(FieldError::new(
+            "engine.substeps",
+            format!(
+                "a sample would take {work:.2e} units of engine work, {formula}, more than the \
+                 {MAX_SAMPLE_WORK:e} (about a second) a sample may take: Ctrl-C is honoured \
+                 between samples; fewer substeps, PGS iterations or joints"
+            ),
+        ));
     }
     let samples = run_samples(&raw.task, control.period)?;
     let longest = control

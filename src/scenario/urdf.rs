@@ -54,6 +54,7 @@
 //! such as `world` to the robot (a common way of saying "free base"); root and joint are
 //! dropped with a warning, since freefloat's free-floating base is implicit.
 
+use super::read::MESH_MAX_BYTES;
 use crate::model::{mesh_media_type, validate_inertia, Body, Joint, JointKind, Shape, Visual};
 use nalgebra::{Isometry3, Matrix3, Translation3, Unit, UnitQuaternion, Vector3};
 use std::collections::{BTreeMap, HashMap};
@@ -89,6 +90,8 @@ pub enum UrdfErrorKind {
     LockOutOfLimits,
     /// An option value is unusable (not finite, a joint both locked and given an angle).
     InvalidOption,
+    /// A `<visual>`'s geometry is unusable (a mesh scale of 0, a box edge that is not > 0).
+    InvalidVisual,
 }
 
 /// Anything that makes a URDF unusable as a freefloat robot: the file, the element, the rule.
@@ -205,6 +208,8 @@ pub fn import(
     file: &Path,
     opts: &ImportOptions,
 ) -> Result<ImportedRobot, UrdfError> {
+    check_nesting(urdf_text)
+        .map_err(|rule| UrdfError::new(file, UrdfErrorKind::Parse, "document", rule))?;
     let robot = urdf_rs::read_from_string(urdf_text).map_err(|e| {
         UrdfError::new(
             file,
@@ -267,6 +272,87 @@ pub fn import(
         warnings,
     }
     .build(grasp, opts)
+}
+
+/// Deepest element nesting a URDF may have. A URDF nests 5 deep (`robot`, `link`, `visual`,
+/// `geometry`, `mesh`), a `<gazebo>` extension a few more; the XML parser recurses once per
+/// level, so a document nested thousands deep (16 000 levels are 113 kB) would overflow the
+/// stack and abort the process instead of failing.
+pub const MAX_XML_DEPTH: usize = 64;
+
+/// Refuses XML whose elements nest more than [`MAX_XML_DEPTH`] deep, before the parser sees it:
+/// one pass over the text counting open and close tags (comments, CDATA, processing
+/// instructions and declarations skipped, `>` inside quoted attribute values ignored). It
+/// judges nesting only; everything else (a tag never closed, bad syntax) is the parser's to
+/// report.
+fn check_nesting(text: &str) -> Result<(), String> {
+    let b = text.as_bytes();
+    let find = |from: usize, pat: &[u8]| {
+        b.get(from..)
+            .and_then(|rest| rest.windows(pat.len()).position(|w| w == pat))
+            .map(|p| from + p + pat.len())
+    };
+    let mut depth = 0usize;
+    let mut i = 0;
+    while let Some(p) = b.get(i..).and_then(|r| r.iter().position(|&c| c == b'<')) {
+        let at = i + p;
+        let rest = &b[at..];
+        let end = if rest.starts_with(b"<!--") {
+            find(at + 4, b"-->")
+        } else if rest.starts_with(b"<![CDATA[") {
+            find(at + 9, b"]]>")
+        } else if rest.starts_with(b"<?") {
+            find(at + 2, b"?>")
+        } else if rest.starts_with(b"<!") {
+            // A declaration; a DOCTYPE's internal subset may hold '>' inside brackets.
+            let mut brackets = 0usize;
+            rest.iter()
+                .position(|&c| {
+                    match c {
+                        b'[' => brackets += 1,
+                        b']' => brackets = brackets.saturating_sub(1),
+                        b'>' if brackets == 0 => return true,
+                        _ => {}
+                    }
+                    false
+                })
+                .map(|q| at + q + 1)
+        } else {
+            // A start or end tag: up to the '>' outside quotes.
+            let mut quote = None;
+            let close = rest.iter().position(|&c| {
+                match (quote, c) {
+                    (None, b'"' | b'\'') => quote = Some(c),
+                    (Some(q), c) if c == q => quote = None,
+                    (None, b'>') => return true,
+                    _ => {}
+                }
+                false
+            });
+            if let Some(q) = close {
+                if rest.get(1) == Some(&b'/') {
+                    depth = depth.saturating_sub(1);
+                } else if rest[q - 1] != b'/' {
+                    depth += 1;
+                    if depth > MAX_XML_DEPTH {
+                        let line = 1 + b[..at].iter().filter(|&&c| c == b'\n').count();
+                        return Err(format!(
+                            "elements nest more than {MAX_XML_DEPTH} deep (line {line}): a URDF \
+                             nests 5 deep (robot, link, visual, geometry, mesh), and a deeper \
+                             document is refused before it is parsed"
+                        ));
+                    }
+                }
+            }
+            close.map(|q| at + q + 1)
+        };
+        match end {
+            Some(e) => i = e,
+            // Unterminated: the parser says what is wrong.
+            None => break,
+        }
+    }
+    Ok(())
 }
 
 /// The validated topology of the URDF: every link has at most one parent, one root, no loop.
@@ -348,16 +434,24 @@ impl Tree {
             joint_links.push((p, c));
         }
         // Every link has at most one parent, so following parents from any link either
-        // reaches a root or runs round a loop.
+        // reaches a root or runs round a loop. Each link is walked once: a walk stops at a link
+        // an earlier walk cleared (`done`), and a link met twice in the current walk (`on`,
+        // with its place in `path`) closes a loop, so the check is linear in the links (a
+        // walk per link with a search of its path was cubic in a long chain).
+        let mut done = vec![false; nl];
+        let mut on: Vec<Option<usize>> = vec![None; nl];
+        let mut path = Vec::new();
         for start in 0..nl {
-            let mut path = vec![start];
+            path.clear();
             let mut l = start;
-            while let Some(j) = parent_joint[l] {
-                l = joint_links[j].0;
-                if let Some(pos) = path.iter().position(|&x| x == l) {
+            loop {
+                if done[l] {
+                    break;
+                }
+                if let Some(pos) = on[l] {
                     let mut cycle: Vec<&str> = path[pos..]
                         .iter()
-                        .map(|&x| robot.links[x].name.as_str())
+                        .map(|&x: &usize| robot.links[x].name.as_str())
                         .collect();
                     cycle.push(&robot.links[l].name);
                     return Err(UrdfError::new(
@@ -371,7 +465,16 @@ impl Tree {
                         ),
                     ));
                 }
+                on[l] = Some(path.len());
                 path.push(l);
+                match parent_joint[l] {
+                    Some(j) => l = joint_links[j].0,
+                    None => break,
+                }
+            }
+            for &x in &path {
+                done[x] = true;
+                on[x] = None;
             }
         }
         // Without a loop, no root at all means no link at all.
@@ -488,8 +591,61 @@ fn check_link(
         if !pose_is_finite(&v.origin) {
             return Err(err(format!("<visual> {k}: <origin> must be finite")));
         }
+        check_visual(&v.geometry).map_err(|rule| {
+            UrdfError::new(
+                file,
+                UrdfErrorKind::InvalidVisual,
+                format!("link '{}'", link.name),
+                format!("<visual> {k}: {rule}"),
+            )
+        })?;
     }
     Ok(())
+}
+
+/// Checks a visual's geometry, naming the attribute at fault: a mesh's `scale` finite and
+/// non-zero; a box's `size`, a cylinder's or sphere's `radius` and `length` finite, > 0 and at
+/// most the model's length bound (a capsule's `length` may be 0).
+fn check_visual(g: &urdf_rs::Geometry) -> Result<(), String> {
+    use crate::model::limits::MAX_LENGTH;
+    let positive = |x: f64| x.is_finite() && x > 0.0 && x <= MAX_LENGTH;
+    let bad = |what: &str, got: String| {
+        Err(format!(
+            "{what} must be finite, > 0 m and <= {MAX_LENGTH:e} m, got {got}"
+        ))
+    };
+    match g {
+        urdf_rs::Geometry::Mesh { scale: Some(s), .. }
+            if !s.0.iter().all(|x| x.is_finite() && *x != 0.0) =>
+        {
+            Err(format!(
+                "<mesh scale>: must be finite and non-zero, got {:?}",
+                s.0
+            ))
+        }
+        urdf_rs::Geometry::Box { size } if !size.0.iter().all(|&x| positive(x)) => {
+            bad("<box size>", format!("{:?}", size.0))
+        }
+        urdf_rs::Geometry::Cylinder { radius, .. } | urdf_rs::Geometry::Sphere { radius }
+            if !positive(*radius) =>
+        {
+            bad("radius", radius.to_string())
+        }
+        urdf_rs::Geometry::Capsule { radius, .. } if !positive(*radius) => {
+            bad("radius", radius.to_string())
+        }
+        urdf_rs::Geometry::Cylinder { length, .. } if !positive(*length) => {
+            bad("length", length.to_string())
+        }
+        urdf_rs::Geometry::Capsule { length, .. }
+            if !(length.is_finite() && (0.0..=MAX_LENGTH).contains(length)) =>
+        {
+            Err(format!(
+                "length must be finite, >= 0 m and <= {MAX_LENGTH:e} m, got {length}"
+            ))
+        }
+        _ => Ok(()),
+    }
 }
 
 /// Checks a joint: finite origin; for movable joints a finite non-zero axis and ordered limits;
@@ -659,10 +815,13 @@ fn joint_motions(
         .about(option)
     };
     for (key, &value) in &opts.angles {
-        movable("angles_deg", key)?;
+        let j = movable("angles_deg", key)?;
         if !value.is_finite() {
             return Err(invalid("angles_deg", key, "the value must be finite"));
         }
+        let kind = kind_of(&robot.joints[j].joint_type);
+        super::build::check_coordinate(kind.from_user(value), value, kind.user_unit())
+            .map_err(|rule| invalid("angles_deg", key, &rule))?;
         if opts.lock.contains_key(key) {
             return Err(invalid(
                 "angles_deg",
@@ -817,7 +976,10 @@ impl Builder<'_> {
             path.push(j);
             g = group_of[tree.joint_links[j].0];
         }
-        let on_path: Vec<bool> = (0..robot.joints.len()).map(|j| path.contains(&j)).collect();
+        let mut on_path = vec![false; robot.joints.len()];
+        for &j in &path {
+            on_path[j] = true;
+        }
         let mut coords: Vec<usize> = path.iter().rev().copied().collect();
         coords.extend(
             (0..robot.joints.len())
@@ -991,9 +1153,14 @@ impl Builder<'_> {
 
     /// Resolves a mesh file name: relative names against the URDF file's folder, `file://`
     /// stripped, `package://<pkg>/<rest>` against a folder called `<pkg>` among the URDF
-    /// file's ancestors or under a root of `ROS_PACKAGE_PATH`. `None`, with a warning, when
-    /// the file cannot be found or is not a format the log's 3-D scene can embed.
+    /// file's ancestors or under a root of `ROS_PACKAGE_PATH`. The result is the file's
+    /// canonical path (every link resolved), and the mesh is kept only if that path lies in
+    /// one of the robot's folders ([`mesh_roots`]), names a regular file of a format the log's
+    /// 3-D scene embeds, and is at most [`MESH_MAX_BYTES`]: a log is shared, so a mesh name
+    /// (a link, an absolute path, `..`) can never carry another file into it. `None`, with a
+    /// warning saying which rule, otherwise.
     fn mesh_path(&mut self, filename: &str, link: &str) -> Option<PathBuf> {
+        let mut package = None;
         let mut warn = |why: String| {
             self.warnings.push(format!(
                 "link '{link}': mesh '{filename}' is not drawn: {why}"
@@ -1003,7 +1170,10 @@ impl Builder<'_> {
             PathBuf::from(rest)
         } else if let Some(rest) = filename.strip_prefix("package://") {
             match resolve_package(rest, self.file) {
-                Some(p) => p,
+                Some((dir, p)) => {
+                    package = Some(dir);
+                    p
+                }
                 None => {
                     warn(
                         "its package cannot be found (neither among the URDF file's folders \
@@ -1028,25 +1198,81 @@ impl Builder<'_> {
             warn("the log's 3-D scene embeds STL, glTF, COLLADA and OBJ files only".into());
             return None;
         }
-        if !path.is_file() {
+        let Ok(real) = std::fs::canonicalize(&path) else {
             warn(format!("{} is not a readable file", path.display()));
             return None;
+        };
+        let roots = mesh_roots(self.file, package);
+        if !roots.iter().any(|r| real.starts_with(r)) {
+            let roots: Vec<String> = roots.iter().map(|r| r.display().to_string()).collect();
+            warn(format!(
+                "{} is outside the robot's folders ({}): only meshes inside them are embedded \
+                 in a log",
+                real.display(),
+                roots.join(", ")
+            ));
+            return None;
         }
-        Some(path)
+        match std::fs::metadata(&real) {
+            Ok(m) if !m.is_file() => {
+                warn(format!("{} is not a regular file", real.display()));
+                None
+            }
+            Ok(m) if m.len() > MESH_MAX_BYTES => {
+                warn(format!(
+                    "{} is {} bytes, more than the {MESH_MAX_BYTES} bytes a mesh embedded in a \
+                     log may have",
+                    real.display(),
+                    m.len()
+                ));
+                None
+            }
+            Ok(_) => Some(real),
+            Err(e) => {
+                warn(format!("{} cannot be read: {e}", real.display()));
+                None
+            }
+        }
     }
 }
 
+/// The folders a robot's meshes may come from, canonical: the URDF file's folder, the ROS
+/// package it sits in (the nearest folder above it holding a `package.xml`, so that the usual
+/// `../meshes/x.stl` of a package's `urdf/` folder is found), and for a `package://` name the
+/// package folder it resolved to.
+fn mesh_roots(urdf: &Path, package: Option<PathBuf>) -> Vec<PathBuf> {
+    let dir = std::fs::canonicalize(urdf)
+        .ok()
+        .and_then(|p| p.parent().map(Path::to_path_buf));
+    let ros_package = dir
+        .iter()
+        .flat_map(|d| d.ancestors())
+        .find(|a| a.join("package.xml").is_file())
+        .map(Path::to_path_buf);
+    dir.into_iter()
+        .chain(ros_package)
+        .chain(package.and_then(|p| std::fs::canonicalize(p).ok()))
+        .collect()
+}
+
 /// `<pkg>/<rest>` of a `package://` name as a file: under a folder called `<pkg>` among the
-/// URDF file's ancestors (a package's `urdf/` folder usually sits inside the package), else
-/// under `<root>/<pkg>` for each root of `ROS_PACKAGE_PATH`.
-fn resolve_package(name: &str, urdf: &Path) -> Option<PathBuf> {
+/// URDF file's ancestors (its own folder, the one above, or a higher one holding a
+/// `package.xml`: a package's `urdf/` folder usually sits inside the package), else
+/// under `<root>/<pkg>` for each root of `ROS_PACKAGE_PATH`; with the package folder.
+fn resolve_package(name: &str, urdf: &Path) -> Option<(PathBuf, PathBuf)> {
     let (pkg, rest) = name.split_once('/')?;
     let dir = std::fs::canonicalize(urdf)
         .ok()
         .and_then(|p| p.parent().map(Path::to_path_buf));
+    // An ancestor is the package when it is the URDF's folder or the one above it (the usual
+    // `<pkg>/urdf/`), or holds a `package.xml`: a folder merely named like the package higher
+    // up (`package://home/...`) would make half the disk "the robot's folder".
     let ancestors = dir
         .iter()
         .flat_map(|d| d.ancestors().map(Path::to_path_buf).collect::<Vec<_>>())
+        .enumerate()
+        .filter(|(depth, a)| *depth <= 1 || a.join("package.xml").is_file())
+        .map(|(_, a)| a)
         .filter(|a| a.file_name().is_some_and(|n| n == pkg));
     let ros = std::env::var_os("ROS_PACKAGE_PATH")
         .map(|v| std::env::split_paths(&v).collect::<Vec<_>>())
@@ -1056,8 +1282,11 @@ fn resolve_package(name: &str, urdf: &Path) -> Option<PathBuf> {
     ancestors
         .chain(ros)
         .filter(|d| d.file_name().is_some_and(|n| n == pkg))
-        .map(|d| d.join(rest))
-        .find(|p| p.is_file())
+        .map(|d| {
+            let file = d.join(rest);
+            (d, file)
+        })
+        .find(|(_, p)| p.is_file())
 }
 
 /// Total mass, centre of mass and inertia about it of parts given as (mass, centre of mass,
