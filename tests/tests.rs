@@ -56,6 +56,11 @@ mod scenario;
 #[path = "suite/hostile.rs"]
 mod hostile;
 
+/// Issue 18's output files: inputs and special files never replaced, whole sets, clean-up of
+/// what is provably a dead run's, no lock cycle, signals while waiting.
+#[path = "suite/hostile_outputs.rs"]
+mod hostile_outputs;
+
 /// The layers of `src/` and the one direction of their imports.
 #[path = "suite/architecture.rs"]
 mod architecture;

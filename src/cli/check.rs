@@ -2,11 +2,12 @@
 //! rewritten after a deliberate change.
 
 use super::args::CheckArgs;
-use super::common::{install_interrupt, interrupted, load, progress, width, write_file};
+use super::common::{commit, install_interrupt, interrupted, load, progress, width, Interrupted};
 use super::Outcome;
 use anyhow::{bail, Context, Result};
 use freefloat::analysis::analyze_job;
 use freefloat::output::baseline::{self, Baseline, Tolerances};
+use freefloat::output::files::{write_new, OutputSet};
 use freefloat::output::report::Report;
 use freefloat::plant::registry;
 use freefloat::run::{run_job, Mode, Stop};
@@ -69,6 +70,21 @@ pub fn check(args: CheckArgs, bless: bool) -> Result<Outcome> {
         }
         work.push((spec, sc, path, stored));
     }
+    // A blessing's baselines are staged before anything runs, as one set: none may replace a
+    // file the check reads (a scenario, its URDF and meshes, the tolerances).
+    let mut files = OutputSet::new();
+    let mut staged = Vec::new();
+    if bless {
+        for (_, sc, _, _) in &work {
+            for (path, what) in sc.inputs() {
+                files.guard(&path, what);
+            }
+        }
+        files.guard(&args.tolerances, "the tolerances file");
+        for (_, _, path, _) in &work {
+            staged.push(files.stage(path, "--baselines")?);
+        }
+    }
     // The scenarios run side by side (and each one's plants too), with one progress bar over
     // every plant's samples; the tables are printed in scenario order, as a sequential run
     // prints them.
@@ -101,7 +117,8 @@ pub fn check(args: CheckArgs, bless: bool) -> Result<Outcome> {
     });
     bar.finish_and_clear();
     let mut worst = baseline::Outcome::Holds;
-    for ((spec, sc, path, stored), report) in work.iter().zip(reports) {
+    let mut blessed = Vec::new();
+    for (i, ((spec, sc, path, stored), report)) in work.iter().zip(reports).enumerate() {
         let report = report?;
         if bless {
             let fresh = baseline::baseline_of(&report, &tolerances);
@@ -123,12 +140,11 @@ pub fn check(args: CheckArgs, bless: bool) -> Result<Outcome> {
                 }
                 None => say!("{}: new baseline, {} plants", sc.name, fresh.plants.len()),
             }
-            std::fs::create_dir_all(&args.baselines)?;
-            write_file(
-                path,
+            write_new(
+                &staged[i],
                 (serde_json::to_string_pretty(&fresh)? + "\n").as_bytes(),
             )?;
-            say!("wrote {}", path.display());
+            blessed.push(path);
             continue;
         }
         let Some(stored) = stored else {
@@ -150,6 +166,15 @@ pub fn check(args: CheckArgs, bless: bool) -> Result<Outcome> {
         say_raw!("{}", baseline::table(&rows, width()));
         say!();
         worst = worst.max(outcome);
+    }
+    if bless {
+        if interrupted() {
+            return Err(Interrupted.into());
+        }
+        commit(files)?;
+        for path in blessed {
+            say!("wrote {}", path.display());
+        }
     }
     Ok(match worst {
         baseline::Outcome::Holds => Outcome::Success,

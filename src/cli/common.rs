@@ -2,8 +2,8 @@
 //! writes, the build's revision.
 
 use anyhow::{Context, Result};
+use freefloat::output::files::{OutputError, OutputSet};
 use freefloat::scenario::{self, Scenario};
-use std::path::Path;
 use std::sync::atomic::{AtomicBool, Ordering};
 
 /// Loads a scenario by path or preset name, with `--set` overrides, and prints its warnings
@@ -108,12 +108,28 @@ pub fn print(text: &str) -> Result<()> {
 #[error("interrupted before the outputs were complete: none were written")]
 pub struct Interrupted;
 
-/// Writes one file as a transaction of its own: staged beside `path`, renamed into place when
-/// complete.
-pub fn write_file(path: &Path, bytes: &[u8]) -> Result<()> {
-    let mut set = freefloat::output::files::OutputSet::new();
-    let staged = set.stage(path)?;
-    freefloat::output::files::write_new(&staged, bytes)?;
-    set.commit()?;
+/// Writes `bytes` to the file `staged` of a set, then commits the set.
+pub fn write_and_commit(set: OutputSet, staged: &std::path::Path, bytes: &[u8]) -> Result<()> {
+    freefloat::output::files::write_new(staged, bytes)?;
+    commit(set)?;
     Ok(())
+}
+
+/// An empty set of outputs that refuses to replace any file `sc` was read from (the scenario
+/// file, its URDF and mesh files).
+pub fn output_set(sc: &Scenario) -> OutputSet {
+    let mut set = OutputSet::new();
+    for (path, what) in sc.inputs() {
+        set.guard(&path, what);
+    }
+    set
+}
+
+/// Commits `set`, waiting for its folders' locks only as long as no interrupt came.
+pub fn commit(set: OutputSet) -> Result<Vec<std::path::PathBuf>> {
+    match set.commit(interrupted) {
+        Ok(written) => Ok(written),
+        Err(OutputError::Interrupted { .. }) => Err(Interrupted.into()),
+        Err(e) => Err(e.into()),
+    }
 }

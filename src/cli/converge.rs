@@ -1,7 +1,7 @@
 //! `freefloat converge`: the convergence study of each chosen engine plant.
 
 use super::args::ConvergeArgs;
-use super::common::{load, write_file};
+use super::common::{load, output_set, write_and_commit};
 use super::Outcome;
 use anyhow::{bail, Context, Result};
 use freefloat::analysis::convergence::convergence;
@@ -35,6 +35,11 @@ pub fn converge(args: ConvergeArgs) -> Result<Outcome> {
     if let Some(&m) = s.iter().find(|&&m| m == 0 || m > MAX_SUBSTEPS) {
         bail!("--substeps {s:?}: {m} substeps per sample is outside 1..={MAX_SUBSTEPS}");
     }
+    // The study's file is staged before anything runs, so a destination that cannot take it
+    // is refused now.
+    let mut files = output_set(&sc);
+    let path = args.out.join(format!("{}.converge.json", sc.name));
+    let staged = files.stage(&path, "--out")?;
     let mut studies = Vec::new();
     for &plant in &args.engine.0 {
         let runs = convergence_runs(&sc, plant, &args.substeps)
@@ -151,14 +156,12 @@ pub fn converge(args: ConvergeArgs) -> Result<Outcome> {
         say!("  (the replay's figures; check a closed-loop run at that count with --substeps)\n");
         studies.push(study);
     }
-    std::fs::create_dir_all(&args.out)?;
-    let path = args.out.join(format!("{}.converge.json", sc.name));
     let json = if studies.len() == 1 {
         serde_json::to_string_pretty(&studies[0])?
     } else {
         serde_json::to_string_pretty(&studies)?
     };
-    write_file(&path, json.as_bytes())?;
+    write_and_commit(files, &staged, json.as_bytes())?;
     say!("study:  {}", path.display());
     Ok(Outcome::Success)
 }

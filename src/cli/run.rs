@@ -4,13 +4,14 @@
 
 use super::args::RunArgs;
 use super::common::{
-    install_interrupt, interrupted, load, print, progress_bar, width, wrap, Interrupted,
+    commit, install_interrupt, interrupted, load, output_set, print, progress_bar, width, wrap,
+    Interrupted,
 };
 use super::Outcome;
 use anyhow::{Context, Result};
 use freefloat::analysis::analyze_job;
 use freefloat::analysis::convergence::{short_of_target, AGREEMENT_TARGET};
-use freefloat::output::files::{write_new, OutputSet};
+use freefloat::output::files::write_new;
 use freefloat::output::mcap::{write_job_log, DisplayOffsets, LogMeta};
 use freefloat::output::plots::{plot_names, write_plots};
 use freefloat::output::report::Report;
@@ -46,7 +47,31 @@ pub fn run(args: RunArgs) -> Result<Outcome> {
         ),
         args.quiet || args.json,
     );
+    // Every output is staged before anything runs, so a destination that cannot take its file
+    // (an input of the run, a device, a folder, a folder that cannot be made) is refused now.
     install_interrupt();
+    let mut files = output_set(&sc);
+    let json_path = args.out.join(format!("{}.report.json", sc.name));
+    let json_staged = files.stage(&json_path, "--out")?;
+    let log = match args.no_log {
+        true => None,
+        false => {
+            let (path, flag) = match &args.log {
+                Some(p) => (p.clone(), "--log"),
+                None => (args.out.join(format!("{}.mcap", sc.name)), "--out"),
+            };
+            let staged = files.stage(&path, flag)?;
+            Some((path, staged))
+        }
+    };
+    let mut plots = Vec::new();
+    if !args.no_plots {
+        for f in plot_names(&sc.name) {
+            let path = args.out.join(f);
+            plots.push((files.stage(&path, "--out")?, path));
+        }
+    }
+
     let job = run_job(&sc, engines, mode, |_, _| {
         bar.inc(1);
         if interrupted() {
@@ -60,17 +85,11 @@ pub fn run(args: RunArgs) -> Result<Outcome> {
     let analyses = analyze_job(&sc, &job);
     let report = Report::of(&sc, &job, &analyses);
 
-    // The outputs, staged and committed together.
-    let mut files = OutputSet::new();
+    // The outputs, written to their staged paths and committed together.
     let report_text = serde_json::to_string_pretty(&report.to_json())?;
-    let json_path = args.out.join(format!("{}.report.json", sc.name));
-    write_new(&files.stage(&json_path)?, report_text.as_bytes())?;
+    write_new(&json_staged, report_text.as_bytes())?;
     let mut log_note = None;
-    if !args.no_log {
-        let path = args
-            .log
-            .clone()
-            .unwrap_or_else(|| args.out.join(format!("{}.mcap", sc.name)));
+    if let Some((path, staged)) = log {
         let meta = LogMeta {
             scenario: sc.name.clone(),
             scenario_toml: sc.source.clone(),
@@ -83,7 +102,6 @@ pub fn run(args: RunArgs) -> Result<Outcome> {
                 DisplayOffsets::Stacked
             },
         };
-        let staged = files.stage(&path)?;
         let started = std::time::Instant::now();
         write_job_log(
             &staged,
@@ -99,24 +117,17 @@ pub fn run(args: RunArgs) -> Result<Outcome> {
             .unwrap_or(0.0);
         log_note = Some((path, mb, started.elapsed().as_secs_f64()));
     }
-    let mut plots = Vec::new();
-    if !args.no_plots {
-        let finals = plot_names(&sc.name).map(|f| args.out.join(f));
-        let staged = [
-            files.stage(&finals[0])?,
-            files.stage(&finals[1])?,
-            files.stage(&finals[2])?,
-        ];
+    if !plots.is_empty() {
         if interrupted() {
             return Err(Interrupted.into());
         }
+        let staged = [plots[0].0.clone(), plots[1].0.clone(), plots[2].0.clone()];
         write_plots(&staged, &sc.name, sc.control.space, &job.trajectories)?;
-        plots.extend(finals);
     }
     if interrupted() {
         return Err(Interrupted.into());
     }
-    let written = files.commit()?;
+    let written = commit(files)?;
 
     // Engines whose agreement figures exceed the target the shipped substeps were chosen by.
     let notes: Vec<String> = job
@@ -231,7 +242,7 @@ pub fn run(args: RunArgs) -> Result<Outcome> {
             job.wall_time
         )?;
     }
-    for f in plots {
+    for (_, f) in plots {
         writeln!(s, "plot:   {}", f.display())?;
     }
     print(&s)?;

@@ -5,11 +5,11 @@
 //! between samples and writes nothing.
 
 use super::args::SweepArgs;
-use super::common::{install_interrupt, interrupted, load, print, Interrupted};
+use super::common::{commit, install_interrupt, interrupted, load, output_set, print, Interrupted};
 use super::Outcome;
 use anyhow::{bail, Result};
 use freefloat::analysis::FigureId;
-use freefloat::output::files::{write_new, OutputSet};
+use freefloat::output::files::write_new;
 use freefloat::output::sweep::{
     csv_name, headline_figures, plot_name, run_plants, sweep_csv, variant_report, write_sweep_plots,
 };
@@ -100,14 +100,14 @@ pub fn sweep(args: SweepArgs) -> Result<Outcome> {
 
     // The outputs are staged before anything runs, so a folder that cannot take them is
     // refused now, not after the sweep.
-    let mut files = OutputSet::new();
+    let mut files = output_set(&base);
     let csv_path = args.out.join(csv_name(&base.name));
-    let csv_staged = files.stage(&csv_path)?;
+    let csv_staged = files.stage(&csv_path, "--out")?;
     let mut plots: Vec<(FigureId, std::path::PathBuf, std::path::PathBuf)> = Vec::new();
     if !args.no_plots {
         for f in headline_figures() {
             let path = args.out.join(plot_name(&base.name, f.id));
-            plots.push((f.id, files.stage(&path)?, path));
+            plots.push((f.id, files.stage(&path, "--out")?, path));
         }
     }
 
@@ -143,7 +143,7 @@ pub fn sweep(args: SweepArgs) -> Result<Outcome> {
     if interrupted() {
         return Err(Interrupted.into());
     }
-    files.commit()?;
+    commit(files)?;
 
     // The summary, last.
     let failed: Vec<(usize, &String)> = outcomes

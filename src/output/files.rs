@@ -3,15 +3,30 @@
 //! a failure or a signal leaves none of them (and no temporary file), and a reader never sees a
 //! report of one run beside the log of another.
 //!
+//! * No output replaces an input of the run: the files [`OutputSet::guard`] names are told by
+//!   identity (device and inode, after links and `..`), so another name of the same file is
+//!   refused too. A destination that exists and is not a regular file (a folder, a device such
+//!   as `/dev/null`, a FIFO, a socket) is refused; a symlink there is replaced, never written
+//!   through.
+//! * Every destination folder is created and checked when its file is staged, and every
+//!   destination is checked again, under the locks, before the first rename: a set that cannot
+//!   land whole does not land at all.
 //! * Staging folders are `.freefloat-stage-<pid>-<n>` in each destination folder, made fresh
-//!   (never an existing path, so a planted symlink is never written through); a run that was
-//!   killed leaves its staging folder behind, and the next run into the same folder removes it
-//!   once no process of that pid is alive.
-//! * The renames of one set happen under an exclusive lock of the destination folder, so
-//!   concurrent runs into one folder commit whole sets one after
-//!   another (the lock is taken on the folder itself, so nothing is left beside the outputs);
-//!   `rename` replaces a symlink at the destination rather than following it.
+//!   (never an existing path, so a planted symlink is never written through). Each holds a
+//!   marker file that the run keeps locked (`flock`) for as long as the set lives. A run that
+//!   was killed leaves its staging folder behind, its lock gone with it; the next run into the
+//!   same folder removes a staging folder only when it holds the marker's lock and the marker
+//!   says what it is. Nothing is removed by its name or a pid alone, so a user's
+//!   `.thesis.tmp-4000000` stays, and so does a live run's folder seen from another PID
+//!   namespace.
+//! * The renames of one set happen under an exclusive lock of every destination folder, taken
+//!   in one global order (by device and inode), so runs whose sets share folders in any order
+//!   commit one after another and never wait for each other in a cycle; a lock is retried, not
+//!   waited for, so an interrupt is heard while waiting. The lock is taken on the folder
+//!   itself, so nothing is left beside the outputs; `rename` replaces a symlink at the
+//!   destination rather than following it.
 
+use std::fs::File;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicUsize, Ordering};
 
@@ -29,12 +44,35 @@ pub enum OutputError {
         source: std::io::Error,
     },
     /// A destination cannot take a file.
-    #[error("{path}: {rule}")]
+    #[error("{flag} {path}: {rule}")]
     Destination {
+        /// The option that named it (`--log`, `--out`, ...).
+        flag: String,
         /// The destination.
         path: PathBuf,
         /// Why not.
         rule: String,
+    },
+    /// A destination is a file the run reads.
+    #[error(
+        "{flag} {path}: is {what} of the run ({input}): an output cannot replace an input, \
+         choose another path"
+    )]
+    Input {
+        /// The option that named it.
+        flag: String,
+        /// The destination.
+        path: PathBuf,
+        /// The input, as the run named it.
+        input: PathBuf,
+        /// What the input is (`the scenario file`, ...).
+        what: String,
+    },
+    /// An interrupt came while the set waited for a folder's lock.
+    #[error("{path}: interrupted while waiting for the lock of the output folder")]
+    Interrupted {
+        /// The folder.
+        path: PathBuf,
     },
 }
 
@@ -47,73 +85,180 @@ fn io<'a>(path: &'a Path, action: &'static str) -> impl FnOnce(std::io::Error) -
 }
 
 const STAGE_PREFIX: &str = ".freefloat-stage-";
+/// The marker file of a staging folder, and what it says.
+const MARKER: &str = ".freefloat-stage";
+const MARKER_TEXT: &str = "a freefloat run's staging folder: its outputs until they are \
+                           complete; removed by the next run once no run holds this file's lock\n";
 static STAGE_COUNTER: AtomicUsize = AtomicUsize::new(0);
 
-/// The staging folder of one destination folder.
+/// A file or folder's identity: device and inode (on other systems: none).
+type Id = (u64, u64);
+
+#[cfg(unix)]
+fn id_of(m: &std::fs::Metadata) -> Option<Id> {
+    use std::os::unix::fs::MetadataExt;
+    Some((m.dev(), m.ino()))
+}
+
+#[cfg(not(unix))]
+fn id_of(_: &std::fs::Metadata) -> Option<Id> {
+    None
+}
+
+/// The staging folder of one destination folder, and the open marker whose lock says that a
+/// run is using it.
 #[derive(Debug)]
 struct Stage {
     dir: PathBuf,
+    id: Option<Id>,
     tmp: PathBuf,
+    _marker: File,
+}
+
+/// One staged file.
+#[derive(Debug)]
+struct Staged {
+    staged: PathBuf,
+    /// The destination as named (for messages and the returned list).
+    named: PathBuf,
+    /// The destination as renamed to: its folder joined with its name.
+    dest: PathBuf,
+    flag: String,
+    folder: Option<Id>,
 }
 
 /// A set of output files being written. See the [module documentation](self).
 #[derive(Debug, Default)]
 pub struct OutputSet {
+    inputs: Vec<(Id, PathBuf, String)>,
+    /// The folders the set made, outermost first: removed (when empty) if it never commits.
+    made: Vec<PathBuf>,
     stages: Vec<Stage>,
-    files: Vec<(PathBuf, PathBuf)>,
+    files: Vec<Staged>,
     committed: bool,
 }
 
-/// Whether a process of this pid is alive (on other systems: assume it is).
-fn alive(pid: u32) -> bool {
+/// An exclusive `flock` of `file`: `Ok(true)` when taken, `Ok(false)` when another holds it.
+#[cfg(unix)]
+fn try_lock(file: &File) -> std::io::Result<bool> {
+    use std::os::unix::io::AsRawFd;
+    // SAFETY: flock on a file descriptor we own; the lock goes when the descriptor is closed.
+    if unsafe { libc::flock(file.as_raw_fd(), libc::LOCK_EX | libc::LOCK_NB) } == 0 {
+        return Ok(true);
+    }
+    let e = std::io::Error::last_os_error();
+    match e.raw_os_error() {
+        Some(libc::EWOULDBLOCK) | Some(libc::EINTR) => Ok(false),
+        _ => Err(e),
+    }
+}
+
+#[cfg(not(unix))]
+fn try_lock(_: &File) -> std::io::Result<bool> {
+    Ok(true)
+}
+
+/// Takes `file`'s lock, retrying every few milliseconds; `Ok(false)` when `interrupted` said
+/// stop first.
+fn lock_retrying(file: &File, interrupted: &dyn Fn() -> bool) -> std::io::Result<bool> {
+    loop {
+        if try_lock(file)? {
+            return Ok(true);
+        }
+        if interrupted() {
+            return Ok(false);
+        }
+        std::thread::sleep(std::time::Duration::from_millis(10));
+    }
+}
+
+/// Opens a marker without following a symlink.
+fn open_marker(path: &Path) -> std::io::Result<File> {
+    let mut o = std::fs::OpenOptions::new();
+    o.read(true);
     #[cfg(unix)]
     {
-        // SAFETY: kill with signal 0 only checks whether the process exists.
-        let r = unsafe { libc::kill(pid as libc::pid_t, 0) };
-        r == 0 || std::io::Error::last_os_error().raw_os_error() != Some(libc::ESRCH)
+        use std::os::unix::fs::OpenOptionsExt;
+        o.custom_flags(libc::O_NOFOLLOW);
     }
-    #[cfg(not(unix))]
-    {
-        let _ = pid;
-        true
-    }
+    o.open(path)
 }
 
-/// The pid in the name of a staging folder or an older version's temporary log
-/// (`.<name>.tmp-<pid>-<n>`).
-fn stale_pid(name: &str) -> Option<u32> {
-    if let Some(rest) = name.strip_prefix(STAGE_PREFIX) {
-        return rest.split('-').next()?.parse().ok();
+/// Whether `entry` is a staging folder a freefloat run made and no run uses: a real folder
+/// whose marker is a regular file saying what it is, whose lock we hold. The lock is returned,
+/// to be held while the folder is removed.
+fn abandoned(entry: &Path) -> Option<File> {
+    let m = std::fs::symlink_metadata(entry).ok()?;
+    if !m.file_type().is_dir() {
+        return None;
     }
-    let (_, rest) = name.strip_prefix('.')?.rsplit_once(".tmp-")?;
-    rest.split('-').next()?.parse().ok()
+    let marker = open_marker(&entry.join(MARKER)).ok()?;
+    if !marker.metadata().ok()?.is_file() || !try_lock(&marker).ok()? {
+        return None;
+    }
+    let mut text = String::new();
+    use std::io::Read as _;
+    (&marker)
+        .take(MARKER_TEXT.len() as u64 + 1)
+        .read_to_string(&mut text)
+        .ok()?;
+    (text == MARKER_TEXT).then_some(marker)
 }
 
-/// Removes what dead runs left in `dir`: staging folders and temporary logs whose process is
-/// gone. A live run's files are never touched.
+/// Removes what killed runs left in `dir`: staging folders whose marker is there and whose lock
+/// no run holds. Nothing else is touched, whatever its name.
 pub fn sweep(dir: &Path) {
     let Ok(entries) = std::fs::read_dir(dir) else {
         return;
     };
     for e in entries.flatten() {
-        let name = e.file_name().to_string_lossy().into_owned();
-        let Some(pid) = stale_pid(&name) else {
-            continue;
-        };
-        if pid == std::process::id() || alive(pid) {
+        if !e.file_name().to_string_lossy().starts_with(STAGE_PREFIX) {
             continue;
         }
         let path = e.path();
-        match e.file_type() {
-            Ok(t) if t.is_dir() => {
-                let _ = std::fs::remove_dir_all(&path);
-            }
-            Ok(_) => {
-                let _ = std::fs::remove_file(&path);
-            }
-            Err(_) => {}
+        if let Some(lock) = abandoned(&path) {
+            let _ = std::fs::remove_dir_all(&path);
+            drop(lock);
         }
     }
+}
+
+/// Why `path` cannot be a destination, by what is there now (`None`: nothing, a regular file or
+/// a symlink, which the rename replaces).
+fn kind_refused(path: &Path) -> Option<String> {
+    let m = std::fs::symlink_metadata(path).ok()?;
+    let t = m.file_type();
+    if t.is_file() {
+        return None;
+    }
+    if t.is_dir() || (t.is_symlink() && path.is_dir()) {
+        return Some("is a folder: name a file".into());
+    }
+    if t.is_symlink() {
+        return None;
+    }
+    let what = {
+        #[cfg(unix)]
+        {
+            use std::os::unix::fs::FileTypeExt;
+            if t.is_char_device() || t.is_block_device() {
+                "a device"
+            } else if t.is_fifo() {
+                "a FIFO"
+            } else if t.is_socket() {
+                "a socket"
+            } else {
+                "not a regular file"
+            }
+        }
+        #[cfg(not(unix))]
+        {
+            "not a regular file"
+        }
+    };
+    Some(format!(
+        "exists and is {what}: an output replaces only a regular file (or nothing)"
+    ))
 }
 
 impl OutputSet {
@@ -122,134 +267,233 @@ impl OutputSet {
         Self::default()
     }
 
-    /// Where to write the file that is to appear at `final_path`: a path in the staging folder
-    /// of its destination folder (created, with the folder, if needed). The same destination
-    /// twice, or one that is a folder, is an error.
-    pub fn stage(&mut self, final_path: &Path) -> Result<PathBuf, OutputError> {
-        let name = final_path
-            .file_name()
-            .ok_or_else(|| OutputError::Destination {
-                path: final_path.to_path_buf(),
-                rule: "names no file".into(),
-            })?
-            .to_owned();
-        if final_path.is_dir() {
-            return Err(OutputError::Destination {
-                path: final_path.to_path_buf(),
-                rule: "is a folder: name a file".into(),
-            });
+    /// Names a file the run reads (`what` says which: `the scenario file`, `a URDF file`, ...):
+    /// no output of the set may replace it, under this name or any other (a link, `..`). A
+    /// path with nothing at it guards nothing.
+    pub fn guard(&mut self, input: &Path, what: &str) {
+        if let Some(id) = std::fs::metadata(input).ok().as_ref().and_then(id_of) {
+            self.inputs
+                .push((id, input.to_path_buf(), what.to_string()));
         }
+    }
+
+    /// The input `dest` is, if it is one.
+    fn input_at(&self, dest: &Path) -> Option<&(Id, PathBuf, String)> {
+        let id = std::fs::metadata(dest).ok().as_ref().and_then(id_of)?;
+        self.inputs.iter().find(|(i, _, _)| *i == id)
+    }
+
+    /// Where to write the file that is to appear at `final_path`, named by the option `flag`
+    /// (`--out`, `--log`): a path in the staging folder of its destination folder (created,
+    /// with the folder, if needed). Refused: a path that names no file (ending in `/`), a
+    /// folder, anything else that is not a regular file, an input of the run, and the same
+    /// destination twice.
+    pub fn stage(&mut self, final_path: &Path, flag: &str) -> Result<PathBuf, OutputError> {
+        let refuse = |rule: String| OutputError::Destination {
+            flag: flag.to_string(),
+            path: final_path.to_path_buf(),
+            rule,
+        };
+        let bytes = final_path.as_os_str().as_encoded_bytes();
+        let name = match final_path.components().next_back() {
+            Some(std::path::Component::Normal(n))
+                if !bytes.ends_with(b"/") && !bytes.ends_with(b"/.") =>
+            {
+                n.to_owned()
+            }
+            _ => {
+                return Err(refuse(
+                    "names a folder, not a file: add the file's name".into(),
+                ))
+            }
+        };
         let dir = match final_path.parent() {
             Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
             _ => PathBuf::from("."),
         };
-        std::fs::create_dir_all(&dir).map_err(io(&dir, "create the output folder"))?;
-        let same = |a: &Path, b: &Path| {
-            a == b
-                || match (a.parent(), b.parent()) {
-                    (Some(x), Some(y)) => {
-                        a.file_name() == b.file_name()
-                            && std::fs::canonicalize(x).ok() == std::fs::canonicalize(y).ok()
-                    }
-                    _ => false,
-                }
-        };
-        if let Some((_, other)) = self.files.iter().find(|(_, f)| same(f, final_path)) {
-            return Err(OutputError::Destination {
-                path: final_path.to_path_buf(),
-                rule: format!(
-                    "is also where {} goes: two outputs cannot share a file",
-                    other.display()
-                ),
-            });
-        }
-        let tmp = match self.stages.iter().find(|s| s.dir == dir) {
-            Some(s) => s.tmp.clone(),
-            None => {
-                sweep(&dir);
-                let tmp = dir.join(format!(
-                    "{STAGE_PREFIX}{}-{}",
-                    std::process::id(),
-                    STAGE_COUNTER.fetch_add(1, Ordering::Relaxed)
-                ));
-                // create_dir fails on any existing path, a planted symlink included.
-                std::fs::create_dir(&tmp).map_err(io(&tmp, "create the staging folder"))?;
-                self.stages.push(Stage {
-                    dir: dir.clone(),
-                    tmp: tmp.clone(),
-                });
-                tmp
+        let dest = dir.join(&name);
+        // Checked before the folder is made (so a refusal makes nothing) and again after (a
+        // `..` through a folder that did not exist only resolves then).
+        for created in [false, true] {
+            if created {
+                let missing: Vec<PathBuf> = dir
+                    .ancestors()
+                    .take_while(|a| !a.as_os_str().is_empty() && !a.exists())
+                    .filter(|a| a.file_name().is_some())
+                    .map(Path::to_path_buf)
+                    .collect();
+                self.made.extend(missing.into_iter().rev());
+                std::fs::create_dir_all(&dir).map_err(|e| {
+                    refuse(format!("cannot create its folder {}: {e}", dir.display()))
+                })?;
             }
+            if let Some(rule) = kind_refused(&dest) {
+                return Err(refuse(rule));
+            }
+            if let Some((_, input, what)) = self.input_at(&dest) {
+                return Err(OutputError::Input {
+                    flag: flag.to_string(),
+                    path: final_path.to_path_buf(),
+                    input: input.clone(),
+                    what: what.clone(),
+                });
+            }
+        }
+        let folder = std::fs::metadata(&dir).ok().as_ref().and_then(id_of);
+        let same = |s: &Staged| match (folder, s.folder) {
+            (Some(a), Some(b)) => a == b && s.dest.file_name() == Some(name.as_os_str()),
+            _ => s.dest == dest,
         };
-        let staged = tmp.join(name);
-        self.files.push((staged.clone(), final_path.to_path_buf()));
+        if let Some(other) = self.files.iter().find(|s| same(s)) {
+            return Err(refuse(format!(
+                "is also where {} goes: two outputs cannot share a file",
+                other.named.display()
+            )));
+        }
+        let known = self
+            .stages
+            .iter()
+            .find(|s| match (folder, s.id) {
+                (Some(a), Some(b)) => a == b,
+                _ => s.dir == dir,
+            })
+            .map(|s| s.tmp.clone());
+        let tmp = match known {
+            Some(t) => t,
+            None => self.new_stage(&dir, folder)?,
+        };
+        let staged = tmp.join(&name);
+        self.files.push(Staged {
+            staged: staged.clone(),
+            named: final_path.to_path_buf(),
+            dest,
+            flag: flag.to_string(),
+            folder,
+        });
         Ok(staged)
     }
 
-    /// Renames every staged file into place, under each destination folder's lock, and returns
-    /// the final paths. Every file must have been written.
-    pub fn commit(mut self) -> Result<Vec<PathBuf>, OutputError> {
-        for (staged, final_path) in &self.files {
-            if !staged.is_file() {
+    /// Makes the staging folder of `dir`, after removing what killed runs left there: a fresh
+    /// folder, its marker written under the lock this set keeps.
+    fn new_stage(&mut self, dir: &Path, id: Option<Id>) -> Result<PathBuf, OutputError> {
+        sweep(dir);
+        let tmp = dir.join(format!(
+            "{STAGE_PREFIX}{}-{}",
+            std::process::id(),
+            STAGE_COUNTER.fetch_add(1, Ordering::Relaxed)
+        ));
+        // create_dir fails on any existing path, a planted symlink included.
+        std::fs::create_dir(&tmp).map_err(io(&tmp, "create the staging folder"))?;
+        let marker_path = tmp.join(MARKER);
+        let made = (|| {
+            use std::io::Write as _;
+            let mut marker = std::fs::OpenOptions::new()
+                .read(true)
+                .write(true)
+                .create_new(true)
+                .open(&marker_path)?;
+            // The text is written only once the lock is ours: a sweep that takes the lock of a
+            // marker still empty leaves the folder alone.
+            if !lock_retrying(&marker, &|| false)? {
+                return Err(std::io::Error::other("not locked"));
+            }
+            marker.write_all(MARKER_TEXT.as_bytes())?;
+            Ok(marker)
+        })();
+        let marker = match made {
+            Ok(m) => m,
+            Err(e) => {
+                let _ = std::fs::remove_dir_all(&tmp);
+                return Err(OutputError::Io {
+                    path: marker_path,
+                    action: "create the staging folder's marker",
+                    source: e,
+                });
+            }
+        };
+        self.stages.push(Stage {
+            dir: dir.to_path_buf(),
+            id,
+            tmp: tmp.clone(),
+            _marker: marker,
+        });
+        Ok(tmp)
+    }
+
+    /// Renames every staged file into place and returns the final paths. Every file must have
+    /// been written. The destination folders are locked first, in one global order, each lock
+    /// retried until it is free or `interrupted` says stop (then nothing is renamed); under the
+    /// locks every destination is checked again before the first rename.
+    pub fn commit(mut self, interrupted: impl Fn() -> bool) -> Result<Vec<PathBuf>, OutputError> {
+        for s in &self.files {
+            if !s.staged.is_file() {
                 return Err(OutputError::Destination {
-                    path: final_path.clone(),
+                    flag: s.flag.clone(),
+                    path: s.named.clone(),
                     rule: "was staged but never written".into(),
                 });
             }
         }
-        let locks = self
-            .stages
-            .iter()
-            .map(|s| lock(&s.dir))
-            .collect::<Result<Vec<_>, _>>()?;
-        for (staged, final_path) in &self.files {
-            std::fs::rename(staged, final_path)
-                .map_err(io(final_path, "move the finished file into place"))?;
+        let mut order: Vec<&Stage> = self.stages.iter().collect();
+        order.sort_by(|a, b| a.id.cmp(&b.id).then_with(|| a.dir.cmp(&b.dir)));
+        let mut locks = Vec::with_capacity(order.len());
+        for s in order {
+            let file = File::open(&s.dir).map_err(io(&s.dir, "open the output folder"))?;
+            if !lock_retrying(&file, &interrupted).map_err(io(&s.dir, "lock the output folder"))? {
+                return Err(OutputError::Interrupted {
+                    path: s.dir.clone(),
+                });
+            }
+            locks.push(file);
+        }
+        for s in &self.files {
+            let refuse = |rule: String| OutputError::Destination {
+                flag: s.flag.clone(),
+                path: s.named.clone(),
+                rule,
+            };
+            if let Some(rule) = kind_refused(&s.dest) {
+                return Err(refuse(format!("{rule} (it appeared while the run worked)")));
+            }
+            if let Some((_, input, what)) = self.input_at(&s.dest) {
+                return Err(OutputError::Input {
+                    flag: s.flag.clone(),
+                    path: s.named.clone(),
+                    input: input.clone(),
+                    what: what.clone(),
+                });
+            }
+        }
+        for s in &self.files {
+            std::fs::rename(&s.staged, &s.dest)
+                .map_err(io(&s.named, "move the finished file into place"))?;
         }
         self.committed = true;
         for s in &self.stages {
-            if let Ok(d) = std::fs::File::open(&s.dir) {
+            if let Ok(d) = File::open(&s.dir) {
                 let _ = d.sync_all();
             }
             let _ = std::fs::remove_dir_all(&s.tmp);
         }
         drop(locks);
-        Ok(self.files.iter().map(|(_, f)| f.clone()).collect())
+        Ok(self.files.iter().map(|s| s.named.clone()).collect())
     }
 }
 
 impl Drop for OutputSet {
-    /// A set dropped before [`OutputSet::commit`] removes every staged file.
+    /// A set dropped before [`OutputSet::commit`] removes every staged file, and the folders
+    /// it made when they are empty.
     fn drop(&mut self) {
         if !self.committed {
             for s in &self.stages {
                 let _ = std::fs::remove_dir_all(&s.tmp);
             }
+            // remove_dir removes only an empty folder: whatever else landed there stays.
+            for d in self.made.iter().rev() {
+                let _ = std::fs::remove_dir(d);
+            }
         }
     }
-}
-
-/// An exclusive lock of an output folder, released when dropped.
-struct FolderLock {
-    _file: std::fs::File,
-}
-
-fn lock(dir: &Path) -> Result<FolderLock, OutputError> {
-    let file = std::fs::File::open(dir).map_err(io(dir, "open the output folder"))?;
-    #[cfg(unix)]
-    {
-        use std::os::unix::io::AsRawFd;
-        // SAFETY: flock on a file descriptor we own (the folder's); blocks until the lock is
-        // ours, and is released when the descriptor is closed.
-        if unsafe { libc::flock(file.as_raw_fd(), libc::LOCK_EX) } != 0 {
-            return Err(OutputError::Io {
-                path: dir.to_path_buf(),
-                action: "lock the output folder",
-                source: std::io::Error::last_os_error(),
-            });
-        }
-    }
-    Ok(FolderLock { _file: file })
 }
 
 /// Writes `bytes` to `path`, a path of a staging folder, creating it (never through an

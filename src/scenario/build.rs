@@ -567,6 +567,7 @@ pub(crate) fn build(
         samples,
         source,
         origin: origin.to_path_buf(),
+        files: imports.into_iter().flatten().map(|i| i.file).collect(),
         warnings,
     })
 }

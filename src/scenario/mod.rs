@@ -52,6 +52,9 @@ pub struct Scenario {
     pub source: String,
     /// Where it came from (a path, or `<preset NAME>`).
     pub origin: PathBuf,
+    /// The files read to build it: the scenario file (none for a preset or text), then each
+    /// URDF file; [`Scenario::inputs`] adds the mesh files the visuals name.
+    pub files: Vec<PathBuf>,
     /// Things accepted but worth a look, each naming the file and the element: a massless
     /// body, a URDF `<mimic>` ignored, a mesh that cannot be drawn. The command line prints
     /// them to standard error.
@@ -65,7 +68,9 @@ impl Scenario {
             file: path.to_path_buf(),
             source,
         })?;
-        Self::from_toml(&text, path, overrides)
+        let mut sc = Self::from_toml(&text, path, overrides)?;
+        sc.files.insert(0, path.to_path_buf());
+        Ok(sc)
     }
 
     /// Parses and validates scenario text; `origin` names it in errors.
@@ -112,6 +117,35 @@ impl Scenario {
     /// Number of samples of the whole run (quintic plus hold).
     pub fn samples(&self) -> usize {
         self.samples
+    }
+
+    /// Every file the run reads, each with what it is (`the scenario file`, `a URDF file`, `a
+    /// mesh file`): what no output of the run may replace.
+    pub fn inputs(&self) -> Vec<(PathBuf, &'static str)> {
+        let mut out: Vec<(PathBuf, &'static str)> = self
+            .files
+            .iter()
+            .enumerate()
+            .map(|(i, f)| {
+                let first = i == 0 && self.origin == *f;
+                (
+                    f.clone(),
+                    if first {
+                        "the scenario file"
+                    } else {
+                        "a URDF file"
+                    },
+                )
+            })
+            .collect();
+        for body in &self.system.bodies {
+            for v in &body.visuals {
+                if let crate::model::Shape::Mesh { path, .. } = &v.shape {
+                    out.push((path.clone(), "a mesh file"));
+                }
+            }
+        }
+        out
     }
 }
 
