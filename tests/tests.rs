@@ -57,7 +57,7 @@ mod scenario;
 mod hostile;
 
 /// Issue 18's output files: inputs and special files never replaced, whole sets, clean-up of
-/// what is provably a dead run's, no lock cycle, signals while waiting.
+/// what is provably a dead run's, no lock cycle, signals while waiting, bounded threads.
 #[path = "suite/hostile_outputs.rs"]
 mod hostile_outputs;
 

@@ -98,10 +98,10 @@ pub struct CheckArgs {
     /// The tolerances file.
     #[arg(long, default_value = "validation/tolerances.toml")]
     pub tolerances: PathBuf,
-    /// Worker threads for the scenarios and their plants (default: one per core). The
-    /// figures do not depend on it.
-    #[arg(long)]
-    pub threads: Option<usize>,
+    /// Worker threads for the scenarios and their plants, 1 to 1024 (default: one per core,
+    /// or `RAYON_NUM_THREADS` within the same bounds). The figures do not depend on it.
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u16).range(1..=1024))]
+    pub threads: Option<u16>,
 }
 
 #[derive(clap::Args)]
@@ -179,7 +179,8 @@ pub struct SweepArgs {
     /// Folder for the CSV and the plots.
     #[arg(long, default_value = "logs")]
     pub out: PathBuf,
-    /// Variants run at once; default: one per core (or `RAYON_NUM_THREADS`).
+    /// Variants run at once, 1 to 1024; default: one per core (or `RAYON_NUM_THREADS` within
+    /// the same bounds).
     #[arg(long, value_name = "N", value_parser = clap::value_parser!(u16).range(1..=1024))]
     pub threads: Option<u16>,
     /// Do not write the SVG plots.

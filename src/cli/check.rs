@@ -2,7 +2,9 @@
 //! rewritten after a deliberate change.
 
 use super::args::CheckArgs;
-use super::common::{commit, install_interrupt, interrupted, load, progress, width, Interrupted};
+use super::common::{
+    commit, install_interrupt, interrupted, load, progress, thread_pool, width, Interrupted,
+};
 use super::Outcome;
 use anyhow::{bail, Context, Result};
 use freefloat::analysis::analyze_job;
@@ -95,10 +97,7 @@ pub fn check(args: CheckArgs, bless: bool) -> Result<Outcome> {
         .sum();
     let bar = progress(total, "check");
     install_interrupt();
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(args.threads.unwrap_or(0))
-        .build()
-        .context("starting the worker threads")?;
+    let pool = thread_pool(args.threads.map(usize::from))?;
     let reports: Vec<Result<Report>> = pool.install(|| {
         work.par_iter()
             .map(|(_, sc, _, _)| {

@@ -133,3 +133,44 @@ pub fn commit(set: OutputSet) -> Result<Vec<std::path::PathBuf>> {
         Err(e) => Err(e.into()),
     }
 }
+
+/// The most worker threads a command starts (`--threads`, `RAYON_NUM_THREADS`).
+pub const MAX_THREADS: usize = 1024;
+
+/// The worker threads when no `--threads` says: `RAYON_NUM_THREADS` when set (0 there, as for
+/// rayon, means one per core), else one per core; within 1..=[`MAX_THREADS`], an error
+/// otherwise.
+pub fn default_threads() -> Result<usize> {
+    let cores = || {
+        std::thread::available_parallelism()
+            .map(usize::from)
+            .unwrap_or(1)
+            .min(MAX_THREADS)
+    };
+    let Some(v) = std::env::var_os("RAYON_NUM_THREADS") else {
+        return Ok(cores());
+    };
+    let text = v.to_string_lossy();
+    match text.trim().parse::<usize>() {
+        Ok(0) => Ok(cores()),
+        Ok(n) if n <= MAX_THREADS => Ok(n),
+        _ => anyhow::bail!(
+            "RAYON_NUM_THREADS={}: must be a number of worker threads within 1..={MAX_THREADS} \
+             (or 0: one per core)",
+            text.escape_debug()
+        ),
+    }
+}
+
+/// A pool of `threads` worker threads (the number already checked), or of
+/// [`default_threads`].
+pub fn thread_pool(threads: Option<usize>) -> Result<rayon::ThreadPool> {
+    let n = match threads {
+        Some(n) => n.min(MAX_THREADS),
+        None => default_threads()?,
+    };
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(n)
+        .build()
+        .context("starting the worker threads")
+}

@@ -1,11 +1,13 @@
 //! `freefloat converge`: the convergence study of each chosen engine plant.
 
 use super::args::ConvergeArgs;
-use super::common::{load, output_set, write_and_commit};
+use super::common::{
+    install_interrupt, interrupted, load, output_set, write_and_commit, Interrupted,
+};
 use super::Outcome;
 use anyhow::{bail, Context, Result};
 use freefloat::analysis::convergence::convergence;
-use freefloat::run::studies::convergence_runs;
+use freefloat::run::studies::convergence_runs_until;
 use freefloat::scenario::MAX_SUBSTEPS;
 
 pub fn converge(args: ConvergeArgs) -> Result<Outcome> {
@@ -36,13 +38,14 @@ pub fn converge(args: ConvergeArgs) -> Result<Outcome> {
         bail!("--substeps {s:?}: {m} substeps per sample is outside 1..={MAX_SUBSTEPS}");
     }
     // The study's file is staged before anything runs, so a destination that cannot take it
-    // is refused now.
+    // is refused now; an interrupt (Ctrl-C, SIGTERM, SIGHUP) stops the runs and leaves nothing.
+    install_interrupt();
     let mut files = output_set(&sc);
     let path = args.out.join(format!("{}.converge.json", sc.name));
     let staged = files.stage(&path, "--out")?;
     let mut studies = Vec::new();
     for &plant in &args.engine.0 {
-        let runs = convergence_runs(&sc, plant, &args.substeps)
+        let runs = convergence_runs_until(&sc, plant, &args.substeps, interrupted)
             .with_context(|| format!("convergence study of '{}'", sc.name))?;
         let study = convergence(&sc, &runs, args.target);
         say!(
@@ -155,6 +158,9 @@ pub fn converge(args: ConvergeArgs) -> Result<Outcome> {
         );
         say!("  (the replay's figures; check a closed-loop run at that count with --substeps)\n");
         studies.push(study);
+    }
+    if interrupted() {
+        return Err(Interrupted.into());
     }
     let json = if studies.len() == 1 {
         serde_json::to_string_pretty(&studies[0])?

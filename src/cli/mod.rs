@@ -107,10 +107,21 @@ fn parse() -> Cli {
     e.exit()
 }
 
+/// Sizes rayon's global pool (the plants of one run side by side) explicitly, so that
+/// `RAYON_NUM_THREADS` cannot ask for more than [`common::MAX_THREADS`] threads.
+fn global_pool() -> anyhow::Result<()> {
+    let n = common::default_threads()?;
+    use anyhow::Context as _;
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(n)
+        .build_global()
+        .with_context(|| format!("starting {n} worker threads"))
+}
+
 /// Runs the CLI and returns the process exit code.
 pub fn main() -> ExitCode {
     let cli = parse();
-    let result = match cli.command {
+    let result = global_pool().and_then(|()| match cli.command {
         Command::Run(a) => run::run(a),
         Command::Converge(a) => converge::converge(a),
         Command::Inspect(a) => inspect::inspect(a),
@@ -118,7 +129,7 @@ pub fn main() -> ExitCode {
         Command::Bless(a) => check::check(a, true),
         Command::Jacobian(a) => jacobian::jacobian(a),
         Command::Sweep(a) => sweep::sweep(a),
-    };
+    });
     let code = exit_code(&result);
     if let Err(e) = &result {
         use std::io::Write as _;

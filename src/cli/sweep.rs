@@ -5,7 +5,9 @@
 //! between samples and writes nothing.
 
 use super::args::SweepArgs;
-use super::common::{commit, install_interrupt, interrupted, load, output_set, print, Interrupted};
+use super::common::{
+    commit, default_threads, install_interrupt, interrupted, load, output_set, print, Interrupted,
+};
 use super::Outcome;
 use anyhow::{bail, Result};
 use freefloat::analysis::FigureId;
@@ -84,7 +86,12 @@ pub fn sweep(args: SweepArgs) -> Result<Outcome> {
         seed: args.seed,
     });
     let plan = Plan::new(&base, &args.set, &varies, random)?;
-    let pool = Pool::new(args.threads.map(usize::from))?;
+    // The pool's size is always said, so that RAYON_NUM_THREADS cannot pass the limit.
+    let threads = match args.threads {
+        Some(n) => usize::from(n),
+        None => default_threads()?,
+    };
+    let pool = Pool::new(Some(threads))?;
     install_interrupt();
     let scenarios = plan.scenarios(spec, &args.set, &pool)?;
     if interrupted() {

@@ -3,7 +3,7 @@
 //! reference plant under the engine's joint motion), so that the analysis can tell what the
 //! engine's integrator adds from what its drive adds.
 
-use super::harness::{run, run_reference, Drive, RunError};
+use super::harness::{run, run_reference, Drive, RunError, Stop};
 use super::matched::{matched_runs, MatchedRuns};
 use super::trajectory::Trajectory;
 use crate::plant::PlantKind;
@@ -39,15 +39,33 @@ pub fn convergence_runs(
     plant: &'static PlantKind,
     substeps: &[usize],
 ) -> Result<ConvergenceRuns, RunError> {
+    convergence_runs_until(sc, plant, substeps, || false)
+}
+
+/// [`convergence_runs`], stopped between samples of an engine run with
+/// [`Stop::Interrupted`] once `interrupted` says so.
+pub fn convergence_runs_until(
+    sc: &Scenario,
+    plant: &'static PlantKind,
+    substeps: &[usize],
+    interrupted: impl Fn() -> bool + Sync,
+) -> Result<ConvergenceRuns, RunError> {
     let reference = run_reference(sc)?;
     let drive = Drive::Replay(reference.applied_rates());
     let mut levels = Vec::new();
+    let observe = |_: usize, _: usize| {
+        if interrupted() {
+            Err(Stop::Interrupted)
+        } else {
+            Ok(())
+        }
+    };
     for &m in substeps {
         let mut settings = sc.plants.clone();
         settings.engine.substeps = m;
         let started = std::time::Instant::now();
         let mut p = plant.build(&sc.system, &sc.initial, &settings)?;
-        let engine = run(sc, &mut [p.as_mut()], &drive, &[], |_, _| Ok(()))?.remove(0);
+        let engine = run(sc, &mut [p.as_mut()], &drive, &[], &observe)?.remove(0);
         let cost = started.elapsed().as_secs_f64() * 1e6 / sc.samples().max(1) as f64;
         levels.push(LevelRuns {
             substeps: m,

@@ -1,7 +1,8 @@
 //! Issue 18, the output files: no output replaces an input of the run or a file that is not a
 //! regular one (items 1), a set lands whole or not at all (3), clean-up removes only what a
 //! dead run provably left (4), runs sharing folders in any order never wait for each other in a
-//! cycle and hear signals while they wait (5). Every refusal is an exit 1 naming the flag and the path, before
+//! cycle and hear signals while they wait (5), `converge` stops on a signal and the thread
+//! counts are bounded (10). Every refusal is an exit 1 naming the flag and the path, before
 //! anything is written.
 
 use crate::support::{self, bin, entries, freefloat};
@@ -424,5 +425,132 @@ fn issue_18_a_run_waiting_for_a_lock_ends_on_a_signal() {
         assert!(entries(&out).is_empty(), "left {:?}", entries(&out));
         drop(held);
     }
+    std::fs::remove_dir_all(&out).ok();
+}
+
+/// Issue 18, item 10: `converge` had no signal handler (SIGTERM killed it, which may leave
+/// files). Now SIGTERM and SIGINT stop it as they stop `run`: exit 130, nothing in `--out`.
+#[cfg(unix)]
+#[test]
+fn issue_18_converge_stops_on_a_signal_and_leaves_nothing() {
+    let out = scratch("converge");
+    for signal in ["-TERM", "-INT"] {
+        let child = bin()
+            .args([
+                "converge",
+                "ror",
+                "--substeps",
+                "100,200,400,800,1600",
+                "--set",
+                "task.hold=100",
+                "--out",
+            ])
+            .arg(&out)
+            .stdout(Stdio::null())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap();
+        // Its study is staged before it runs: once the staging folder is there, so is the
+        // handler.
+        wait_for("the study staged", || !stages(&out).is_empty());
+        assert!(std::process::Command::new("kill")
+            .args([signal, &child.id().to_string()])
+            .status()
+            .unwrap()
+            .success());
+        let r = wait_guarded(child, Duration::from_secs(60), "converge after a signal");
+        let err = String::from_utf8_lossy(&r.stderr);
+        println!(
+            "converge, kill {signal}: exit {:?}, {}",
+            r.status.code(),
+            err.trim()
+        );
+        assert_eq!(r.status.code(), Some(130), "{err}");
+        assert!(entries(&out).is_empty(), "left {:?}", entries(&out));
+    }
+    std::fs::remove_dir_all(&out).ok();
+}
+
+/// Issue 18, item 10: `check --threads 100000` had no bound (EAGAIN after 5.8 s) and
+/// `RAYON_NUM_THREADS` got past `sweep`'s 1..=1024. Now `--threads` outside 1..=1024 is a usage
+/// error (exit 2) for `check` as for `sweep`, and a `RAYON_NUM_THREADS` outside the same
+/// bounds is an error naming it (exit 1) for every command that starts threads, before
+/// anything runs.
+#[test]
+fn issue_18_thread_counts_are_bounded_whatever_asks() {
+    let out = scratch("threads");
+    for args in [
+        vec!["check", "ro", "--threads", "100000"],
+        vec!["check", "ro", "--threads", "0"],
+        vec![
+            "sweep",
+            "ro",
+            "--vary",
+            "task.duration=0.2:0.3:2",
+            "--threads",
+            "1025",
+        ],
+    ] {
+        let r = freefloat(&args);
+        let err = String::from_utf8_lossy(&r.stderr);
+        println!(
+            "{}: exit {:?}, {}",
+            args.join(" "),
+            r.status.code(),
+            err.trim()
+        );
+        assert_eq!(r.status.code(), Some(2), "{err}");
+        assert!(err.contains("1..=1024"), "states the bounds: {err}");
+    }
+    let sweep = [
+        "sweep",
+        "ro",
+        "--vary",
+        "task.duration=0.2:0.3:2",
+        "--set",
+        "task.hold=0",
+        "--no-plots",
+        "--out",
+        text(&out),
+    ];
+    let run = ["run", "ro", "--no-plots", "--out", text(&out)];
+    for (args, value) in [
+        (&sweep[..], "100000"),
+        (&sweep[..], "lots"),
+        (&run[..], "100000"),
+        (&["check", "ro"][..], "5000"),
+    ] {
+        let r = bin()
+            .args(args)
+            .env("RAYON_NUM_THREADS", value)
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&r.stderr);
+        println!(
+            "RAYON_NUM_THREADS={value} {}: exit {:?}, {}",
+            args[0],
+            r.status.code(),
+            err.trim()
+        );
+        assert_eq!(r.status.code(), Some(1), "{err}");
+        assert!(
+            err.contains(&format!("RAYON_NUM_THREADS={value}")) && err.contains("1..=1024"),
+            "{err}"
+        );
+        assert!(entries(&out).is_empty(), "wrote {:?}", entries(&out));
+    }
+    // Within the bounds it is honoured.
+    let r = bin()
+        .args(sweep)
+        .env("RAYON_NUM_THREADS", "3")
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&r.stdout);
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    let threads = stdout
+        .lines()
+        .find_map(|l| l.trim().strip_prefix("threads"))
+        .map(str::trim);
+    assert_eq!(threads, Some("3"), "{stdout}");
     std::fs::remove_dir_all(&out).ok();
 }
