@@ -13,7 +13,10 @@
 //!   land whole does not land at all.
 //! * Staging folders are `.freefloat-stage-<pid>-<n>` in each destination folder, made fresh
 //!   (never an existing path, so a planted symlink is never written through). Each holds a
-//!   marker file that the run keeps locked (`flock`) for as long as the set lives. A run that
+//!   marker file that the run keeps locked (`flock`) for as long as the set lives; the folder
+//!   takes its staging name only once the marker is written (until then it is
+//!   `.freefloat-making-<pid>-<n>`, which a kill at that instant may leave with at most an
+//!   empty marker). A run that
 //!   was killed leaves its staging folder behind, its lock gone with it; the next run into the
 //!   same folder removes a staging folder only when it holds the marker's lock and the marker
 //!   says what it is. Nothing is removed by its name or a pid alone, so a user's
@@ -85,6 +88,8 @@ fn io<'a>(path: &'a Path, action: &'static str) -> impl FnOnce(std::io::Error) -
 }
 
 const STAGE_PREFIX: &str = ".freefloat-stage-";
+/// A staging folder's name while its marker is written.
+const MAKING_PREFIX: &str = ".freefloat-making-";
 /// The marker file of a staging folder, and what it says.
 const MARKER: &str = ".freefloat-stage";
 const MARKER_TEXT: &str = "a freefloat run's staging folder: its outputs until they are \
@@ -184,6 +189,39 @@ fn open_marker(path: &Path) -> std::io::Result<File> {
     o.open(path)
 }
 
+/// Renames the folder `from` to `to`, failing (`AlreadyExists`) if `to` exists, whatever it is
+/// (an empty folder included, which a plain `rename` would replace).
+fn rename_new(from: &Path, to: &Path) -> std::io::Result<()> {
+    #[cfg(target_os = "linux")]
+    {
+        use std::os::unix::ffi::OsStrExt;
+        let c = |p: &Path| std::ffi::CString::new(p.as_os_str().as_bytes());
+        let (f, t) = (c(from)?, c(to)?);
+        // SAFETY: renameat2 with two valid NUL-terminated paths relative to the working folder.
+        let r = unsafe {
+            libc::renameat2(
+                libc::AT_FDCWD,
+                f.as_ptr(),
+                libc::AT_FDCWD,
+                t.as_ptr(),
+                libc::RENAME_NOREPLACE,
+            )
+        };
+        if r == 0 {
+            return Ok(());
+        }
+        let e = std::io::Error::last_os_error();
+        // A file system without RENAME_NOREPLACE: check, then rename, as elsewhere.
+        if e.raw_os_error() != Some(libc::EINVAL) {
+            return Err(e);
+        }
+    }
+    if std::fs::symlink_metadata(to).is_ok() {
+        return Err(std::io::Error::from(std::io::ErrorKind::AlreadyExists));
+    }
+    std::fs::rename(from, to)
+}
+
 /// Whether `entry` is a staging folder a freefloat run made and no run uses: a real folder
 /// whose marker is a regular file saying what it is, whose lock we hold. The lock is returned,
 /// to be held while the folder is removed.
@@ -212,7 +250,8 @@ pub fn sweep(dir: &Path) {
         return;
     };
     for e in entries.flatten() {
-        if !e.file_name().to_string_lossy().starts_with(STAGE_PREFIX) {
+        let name = e.file_name().to_string_lossy().into_owned();
+        if !name.starts_with(STAGE_PREFIX) && !name.starts_with(MAKING_PREFIX) {
             continue;
         }
         let path = e.path();
@@ -373,18 +412,22 @@ impl OutputSet {
         Ok(staged)
     }
 
-    /// Makes the staging folder of `dir`, after removing what killed runs left there: a fresh
-    /// folder, its marker written under the lock this set keeps.
+    /// Makes the staging folder of `dir`, after removing what killed runs left there: made
+    /// under a `.freefloat-making-` name, its marker written under the lock this set keeps,
+    /// and only then renamed (never over an existing path) to its staging name, so a folder
+    /// named as a staging folder always holds its marker.
     fn new_stage(&mut self, dir: &Path, id: Option<Id>) -> Result<PathBuf, OutputError> {
         sweep(dir);
-        let tmp = dir.join(format!(
-            "{STAGE_PREFIX}{}-{}",
+        let tag = format!(
+            "{}-{}",
             std::process::id(),
             STAGE_COUNTER.fetch_add(1, Ordering::Relaxed)
-        ));
+        );
+        let making = dir.join(format!("{MAKING_PREFIX}{tag}"));
+        let tmp = dir.join(format!("{STAGE_PREFIX}{tag}"));
         // create_dir fails on any existing path, a planted symlink included.
-        std::fs::create_dir(&tmp).map_err(io(&tmp, "create the staging folder"))?;
-        let marker_path = tmp.join(MARKER);
+        std::fs::create_dir(&making).map_err(io(&making, "create the staging folder"))?;
+        let marker_path = making.join(MARKER);
         let made = (|| {
             use std::io::Write as _;
             let mut marker = std::fs::OpenOptions::new()
@@ -398,15 +441,16 @@ impl OutputSet {
                 return Err(std::io::Error::other("not locked"));
             }
             marker.write_all(MARKER_TEXT.as_bytes())?;
+            rename_new(&making, &tmp)?;
             Ok(marker)
         })();
         let marker = match made {
             Ok(m) => m,
             Err(e) => {
-                let _ = std::fs::remove_dir_all(&tmp);
+                let _ = std::fs::remove_dir_all(&making);
                 return Err(OutputError::Io {
-                    path: marker_path,
-                    action: "create the staging folder's marker",
+                    path: tmp,
+                    action: "create the staging folder",
                     source: e,
                 });
             }

@@ -310,13 +310,32 @@ fn issue_18_clean_up_removes_only_what_a_dead_run_provably_left() {
         foreign.join("other.json").exists(),
         "a live run's staging folder was removed"
     );
-    // The live run ends without committing (its lock goes); the next run removes its folder.
+    // The live run ends without committing (its lock goes); the next run removes its folder,
+    // and a folder a run killed while it made its staging folder (the marker written, not yet
+    // renamed) too; one with no marker stays.
     drop(live);
+    let making = col.join(".freefloat-making-4000004-0");
+    std::fs::create_dir(&making).unwrap();
+    std::fs::copy(
+        foreign.join(".freefloat-stage"),
+        making.join(".freefloat-stage"),
+    )
+    .unwrap();
+    let unmarked = col.join(".freefloat-making-4000005-0");
+    std::fs::create_dir(&unmarked).unwrap();
     let r = run(ro, &["--out", text(&col), "--no-plots"]);
     assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
     let left = entries(&col);
     println!("after the live run ended: {left:?}");
     assert!(!foreign.exists(), "an abandoned staging folder stayed");
+    assert!(
+        !making.exists(),
+        "an abandoned, marked folder in the making stayed"
+    );
+    assert!(
+        unmarked.exists(),
+        "a folder with no marker is not provably a run's"
+    );
     assert!(thesis.join("chapter1.tex").exists() && lookalike.exists());
     std::fs::remove_dir_all(&col).ok();
 }
