@@ -3,7 +3,7 @@
 
 use super::args::CheckArgs;
 use super::common::{
-    commit, install_interrupt, interrupted, load, progress, thread_pool, width, Interrupted,
+    commit, default_threads, install_interrupt, interrupted, load, progress, width, Interrupted,
 };
 use super::Outcome;
 use anyhow::{bail, Context, Result};
@@ -97,7 +97,14 @@ pub fn check(args: CheckArgs, bless: bool) -> Result<Outcome> {
         .sum();
     let bar = progress(total, "check");
     install_interrupt();
-    let pool = thread_pool(args.threads.map(usize::from))?;
+    let threads = match args.threads {
+        Some(n) => usize::from(n),
+        None => default_threads()?,
+    };
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .context("starting the worker threads")?;
     let reports: Vec<Result<Report>> = pool.install(|| {
         work.par_iter()
             .map(|(_, sc, _, _)| {

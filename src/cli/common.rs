@@ -139,7 +139,8 @@ pub const MAX_THREADS: usize = 1024;
 
 /// The worker threads when no `--threads` says: `RAYON_NUM_THREADS` when set (0 there, as for
 /// rayon, means one per core), else one per core; within 1..=[`MAX_THREADS`], an error
-/// otherwise.
+/// otherwise. The value is read exactly as rayon reads it (a plain decimal number), so the
+/// pools rayon sizes from the variable itself (the global one) are bounded by this check too.
 pub fn default_threads() -> Result<usize> {
     let cores = || {
         std::thread::available_parallelism()
@@ -151,7 +152,7 @@ pub fn default_threads() -> Result<usize> {
         return Ok(cores());
     };
     let text = v.to_string_lossy();
-    match text.trim().parse::<usize>() {
+    match text.parse::<usize>() {
         Ok(0) => Ok(cores()),
         Ok(n) if n <= MAX_THREADS => Ok(n),
         _ => anyhow::bail!(
@@ -160,17 +161,4 @@ pub fn default_threads() -> Result<usize> {
             text.escape_debug()
         ),
     }
-}
-
-/// A pool of `threads` worker threads (the number already checked), or of
-/// [`default_threads`].
-pub fn thread_pool(threads: Option<usize>) -> Result<rayon::ThreadPool> {
-    let n = match threads {
-        Some(n) => n.min(MAX_THREADS),
-        None => default_threads()?,
-    };
-    rayon::ThreadPoolBuilder::new()
-        .num_threads(n)
-        .build()
-        .context("starting the worker threads")
 }

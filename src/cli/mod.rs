@@ -107,21 +107,17 @@ fn parse() -> Cli {
     e.exit()
 }
 
-/// Sizes rayon's global pool (the plants of one run side by side) explicitly, so that
-/// `RAYON_NUM_THREADS` cannot ask for more than [`common::MAX_THREADS`] threads.
-fn global_pool() -> anyhow::Result<()> {
-    let n = common::default_threads()?;
-    use anyhow::Context as _;
-    rayon::ThreadPoolBuilder::new()
-        .num_threads(n)
-        .build_global()
-        .with_context(|| format!("starting {n} worker threads"))
+/// Checks `RAYON_NUM_THREADS` before any command runs: rayon sizes its global pool (the plants
+/// of one run side by side) from it, so a value past [`common::MAX_THREADS`] is an error here,
+/// not a pool of that many threads.
+fn threads_bounded() -> anyhow::Result<()> {
+    common::default_threads().map(|_| ())
 }
 
 /// Runs the CLI and returns the process exit code.
 pub fn main() -> ExitCode {
     let cli = parse();
-    let result = global_pool().and_then(|()| match cli.command {
+    let result = threads_bounded().and_then(|()| match cli.command {
         Command::Run(a) => run::run(a),
         Command::Converge(a) => converge::converge(a),
         Command::Inspect(a) => inspect::inspect(a),
