@@ -65,7 +65,7 @@ pub fn convergence_runs_until(
         settings.engine.substeps = m;
         let started = std::time::Instant::now();
         let mut p = plant.build(&sc.system, &sc.initial, &settings)?;
-        let engine = run(sc, &mut [p.as_mut()], &drive, &[], &observe)?.remove(0);
+        let engine = run(sc, &mut [p.as_mut()], &drive, &[], observe)?.remove(0);
         let cost = started.elapsed().as_secs_f64() * 1e6 / sc.samples().max(1) as f64;
         levels.push(LevelRuns {
             substeps: m,
