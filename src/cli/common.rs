@@ -2,8 +2,8 @@
 //! writes, the build's revision.
 
 use anyhow::{Context, Result};
+use freefloat::output::files::{OutputError, OutputSet};
 use freefloat::scenario::{self, Scenario};
-use std::path::Path;
 use std::sync::atomic::{AtomicBool, Ordering};
 
 /// Loads a scenario by path or preset name, with `--set` overrides, and prints its warnings
@@ -134,12 +134,57 @@ pub fn print(text: &str) -> Result<()> {
 #[error("interrupted before the outputs were complete: none were written")]
 pub struct Interrupted;
 
-/// Writes one file as a transaction of its own: staged beside `path`, renamed into place when
-/// complete.
-pub fn write_file(path: &Path, bytes: &[u8]) -> Result<()> {
-    let mut set = freefloat::output::files::OutputSet::new();
-    let staged = set.stage(path)?;
-    freefloat::output::files::write_new(&staged, bytes)?;
-    set.commit()?;
+/// Writes `bytes` to the file `staged` of a set, then commits the set.
+pub fn write_and_commit(set: OutputSet, staged: &std::path::Path, bytes: &[u8]) -> Result<()> {
+    freefloat::output::files::write_new(staged, bytes)?;
+    commit(set)?;
     Ok(())
+}
+
+/// An empty set of outputs that refuses to replace any file `sc` was read from (the scenario
+/// file, its URDF and mesh files).
+pub fn output_set(sc: &Scenario) -> OutputSet {
+    let mut set = OutputSet::new();
+    for (path, what) in sc.inputs() {
+        set.guard(&path, what);
+    }
+    set
+}
+
+/// Commits `set`, waiting for its folders' locks only as long as no interrupt came.
+pub fn commit(set: OutputSet) -> Result<Vec<std::path::PathBuf>> {
+    match set.commit(interrupted) {
+        Ok(written) => Ok(written),
+        Err(OutputError::Interrupted { .. }) => Err(Interrupted.into()),
+        Err(e) => Err(e.into()),
+    }
+}
+
+/// The most worker threads a command starts (`--threads`, `RAYON_NUM_THREADS`).
+pub const MAX_THREADS: usize = 1024;
+
+/// The worker threads when no `--threads` says: `RAYON_NUM_THREADS` when set (0 there, as for
+/// rayon, means one per core), else one per core; within 1..=[`MAX_THREADS`], an error
+/// otherwise. The value is read exactly as rayon reads it (a plain decimal number), so the
+/// pools rayon sizes from the variable itself (the global one) are bounded by this check too.
+pub fn default_threads() -> Result<usize> {
+    let cores = || {
+        std::thread::available_parallelism()
+            .map(usize::from)
+            .unwrap_or(1)
+            .min(MAX_THREADS)
+    };
+    let Some(v) = std::env::var_os("RAYON_NUM_THREADS") else {
+        return Ok(cores());
+    };
+    let text = v.to_string_lossy();
+    match text.parse::<usize>() {
+        Ok(0) => Ok(cores()),
+        Ok(n) if n <= MAX_THREADS => Ok(n),
+        _ => anyhow::bail!(
+            "RAYON_NUM_THREADS={}: must be a number of worker threads within 1..={MAX_THREADS} \
+             (or 0: one per core)",
+            text.escape_debug()
+        ),
+    }
 }

@@ -107,10 +107,17 @@ fn parse() -> Cli {
     e.exit()
 }
 
+/// Checks `RAYON_NUM_THREADS` before any command runs: rayon sizes its global pool (the plants
+/// of one run side by side) from it, so a value past [`common::MAX_THREADS`] is an error here,
+/// not a pool of that many threads.
+fn threads_bounded() -> anyhow::Result<()> {
+    common::default_threads().map(|_| ())
+}
+
 /// Runs the CLI and returns the process exit code.
 pub fn main() -> ExitCode {
     let cli = parse();
-    let result = match cli.command {
+    let result = threads_bounded().and_then(|()| match cli.command {
         Command::Run(a) => run::run(a),
         Command::Converge(a) => converge::converge(a),
         Command::Inspect(a) => inspect::inspect(a),
@@ -118,7 +125,7 @@ pub fn main() -> ExitCode {
         Command::Bless(a) => check::check(a, true),
         Command::Jacobian(a) => jacobian::jacobian(a),
         Command::Sweep(a) => sweep::sweep(a),
-    };
+    });
     let code = exit_code(&result);
     if let Err(e) = &result {
         use std::io::Write as _;
