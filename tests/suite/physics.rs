@@ -291,7 +291,14 @@ fn angular_momentum_about_the_centre_of_mass_is_zero_for_a_translation() {
              {about_centre:.2e} (of M |r_g| |v| = {scale:.3e})"
         );
         assert!(m.angular.norm() > 0.5 * scale, "the case is not trivial");
-        assert!(about_origin < 1e-12 && about_centre < 1e-12);
+        assert!(
+            about_origin < 1e-12,
+            "L about the origin off M r_g x v by {about_origin:.3e} of the scale"
+        );
+        assert!(
+            about_centre < 1e-12,
+            "L about the centre of mass is {about_centre:.3e} of the scale, not zero"
+        );
     }
 }
 
