@@ -2,7 +2,7 @@
 //! writes, the build's revision.
 
 use anyhow::{Context, Result};
-use freefloat::output::files::{OutputError, OutputSet};
+use freefloat::output::files::{abandon_live_sets, OutputError, OutputSet};
 use freefloat::scenario::{self, Scenario};
 use std::sync::atomic::{AtomicBool, Ordering};
 
@@ -20,13 +20,33 @@ pub fn load(spec: &str, set: &[String]) -> Result<Scenario> {
 /// Set by Ctrl-C (SIGINT), SIGTERM or SIGHUP once [`install_interrupt`] installed the handler.
 static INTERRUPTED: AtomicBool = AtomicBool::new(false);
 
-/// Installs the Ctrl-C handler, so a run stops between samples and leaves no half-written
-/// output.
+/// How long a run has, after Ctrl-C, to stop on its own between samples (and clean up as it
+/// always does) before the process is ended for it.
+const INTERRUPT_GRACE: std::time::Duration = std::time::Duration::from_millis(500);
+
+/// Installs the Ctrl-C handler (SIGINT, SIGTERM, SIGHUP), so a run stops between samples and
+/// leaves no half-written output. A sample may cost far longer than a person waits (10 000
+/// substeps of 1 000 PGS iterations: 100 s), so when the run has not ended
+/// [`INTERRUPT_GRACE`] after the signal, the handler's thread removes what the live output
+/// sets staged and the folders they made ([`abandon_live_sets`]) and ends the process with
+/// exit 130 itself, whatever the sample is doing. A set whose files were already renamed
+/// into place (the run was ending) is left to finish.
 pub fn install_interrupt() {
     static INSTALLED: std::sync::Once = std::sync::Once::new();
     INSTALLED.call_once(|| {
         // Without a handler Ctrl-C still ends the process; the run just cannot clean up.
-        let _ = ctrlc::set_handler(|| INTERRUPTED.store(true, Ordering::SeqCst));
+        let _ = ctrlc::set_handler(|| {
+            if INTERRUPTED.swap(true, Ordering::SeqCst) {
+                return;
+            }
+            std::thread::spawn(|| {
+                std::thread::sleep(INTERRUPT_GRACE);
+                if !abandon_live_sets() {
+                    eprintln!("error: {}", Interrupted);
+                    std::process::exit(130);
+                }
+            });
+        });
     });
 }
 

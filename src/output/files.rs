@@ -110,6 +110,64 @@ fn id_of(_: &std::fs::Metadata) -> Option<Id> {
     None
 }
 
+/// What the output sets alive in this process would leave behind, by set: their staging
+/// folders and the folders they made. A forced exit ([`abandon_live_sets`], when a sample
+/// outlasts the grace after Ctrl-C) removes them, since no destructor runs then.
+static LIVE: std::sync::Mutex<Vec<LiveSet>> = std::sync::Mutex::new(Vec::new());
+
+/// One set's entry in [`LIVE`]: its key, its staging folders, the folders it made.
+type LiveSet = (usize, Vec<PathBuf>, Vec<PathBuf>);
+
+/// The key of the next [`OutputSet`] in [`LIVE`].
+static SET_COUNTER: AtomicUsize = AtomicUsize::new(0);
+
+/// The entry of set `key` in [`LIVE`], made on first use.
+fn live_entry(live: &mut Vec<LiveSet>, key: usize) -> &mut LiveSet {
+    let at = match live.iter().position(|e| e.0 == key) {
+        Some(i) => i,
+        None => {
+            live.push((key, Vec::new(), Vec::new()));
+            live.len() - 1
+        }
+    };
+    &mut live[at]
+}
+
+/// Records in [`LIVE`] a staging folder (`stage`) or a folder made (`made`) of set `key`.
+fn register(key: usize, stage: Option<&Path>, made: &[PathBuf]) {
+    let mut live = LIVE.lock().unwrap_or_else(|p| p.into_inner());
+    let e = live_entry(&mut live, key);
+    e.1.extend(stage.map(Path::to_path_buf));
+    e.2.extend(made.iter().cloned());
+}
+
+/// Removes what every output set still alive in this process staged, and the folders they
+/// made when empty, and keeps any set from committing afterwards: for a process about to exit
+/// with no destructors run (an interrupt that a sample's work outlasted). A commit already
+/// renaming its files finishes first (it holds the same lock); returns whether one had, i.e.
+/// whether a whole set landed, in which case nothing is removed and the caller should let the
+/// process end on its own.
+pub fn abandon_live_sets() -> bool {
+    let mut live = LIVE.lock().unwrap_or_else(|p| p.into_inner());
+    if COMMITTED.load(Ordering::SeqCst) {
+        return true;
+    }
+    for (_, stages, made) in live.drain(..) {
+        for t in stages {
+            let _ = std::fs::remove_dir_all(&t);
+        }
+        for d in made.iter().rev() {
+            let _ = std::fs::remove_dir(d);
+        }
+    }
+    // Held until the process exits: no set may begin to commit after this.
+    std::mem::forget(live);
+    false
+}
+
+/// Set once any output set of this process has renamed its files into place.
+static COMMITTED: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
+
 /// The staging folder of one destination folder, and the open marker whose lock says that a
 /// run is using it.
 #[derive(Debug)]
@@ -133,7 +191,7 @@ struct Staged {
 }
 
 /// A set of output files being written. See the [module documentation](self).
-#[derive(Debug, Default)]
+#[derive(Debug)]
 pub struct OutputSet {
     inputs: Vec<(Id, PathBuf, String)>,
     /// The folders the set made, outermost first: removed (when empty) if it never commits.
@@ -141,6 +199,8 @@ pub struct OutputSet {
     stages: Vec<Stage>,
     files: Vec<Staged>,
     committed: bool,
+    /// This set's key in [`LIVE`].
+    key: usize,
 }
 
 /// An exclusive `flock` of `file`: `Ok(true)` when taken, `Ok(false)` when another holds it.
@@ -303,7 +363,14 @@ fn kind_refused(path: &Path) -> Option<String> {
 impl OutputSet {
     /// An empty set.
     pub fn new() -> Self {
-        Self::default()
+        Self {
+            inputs: Vec::new(),
+            made: Vec::new(),
+            stages: Vec::new(),
+            files: Vec::new(),
+            committed: false,
+            key: SET_COUNTER.fetch_add(1, Ordering::Relaxed),
+        }
     }
 
     /// Names a file the run reads (`what` says which: `the scenario file`, `a URDF file`, ...):
@@ -361,7 +428,9 @@ impl OutputSet {
                     .filter(|a| a.file_name().is_some())
                     .map(Path::to_path_buf)
                     .collect();
-                self.made.extend(missing.into_iter().rev());
+                let missing: Vec<PathBuf> = missing.into_iter().rev().collect();
+                register(self.key, None, &missing);
+                self.made.extend(missing);
                 std::fs::create_dir_all(&dir).map_err(|e| {
                     refuse(format!("cannot create its folder {}: {e}", dir.display()))
                 })?;
@@ -425,6 +494,8 @@ impl OutputSet {
         );
         let making = dir.join(format!("{MAKING_PREFIX}{tag}"));
         let tmp = dir.join(format!("{STAGE_PREFIX}{tag}"));
+        register(self.key, Some(&making), &[]);
+        register(self.key, Some(&tmp), &[]);
         // create_dir fails on any existing path, a planted symlink included.
         std::fs::create_dir(&making).map_err(io(&making, "create the staging folder"))?;
         let marker_path = making.join(MARKER);
@@ -508,11 +579,16 @@ impl OutputSet {
                 });
             }
         }
+        // Under the lock of the live sets: a forced exit waits for the renames to end.
+        let mut live = LIVE.lock().unwrap_or_else(|p| p.into_inner());
         for s in &self.files {
             std::fs::rename(&s.staged, &s.dest)
                 .map_err(io(&s.named, "move the finished file into place"))?;
         }
         self.committed = true;
+        COMMITTED.store(true, Ordering::SeqCst);
+        live.retain(|e| e.0 != self.key);
+        drop(live);
         for s in &self.stages {
             if let Ok(d) = File::open(&s.dir) {
                 let _ = d.sync_all();
@@ -524,11 +600,20 @@ impl OutputSet {
     }
 }
 
+impl Default for OutputSet {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
 impl Drop for OutputSet {
     /// A set dropped before [`OutputSet::commit`] removes every staged file, and the folders
     /// it made when they are empty.
     fn drop(&mut self) {
         if !self.committed {
+            LIVE.lock()
+                .unwrap_or_else(|p| p.into_inner())
+                .retain(|e| e.0 != self.key);
             for s in &self.stages {
                 let _ = std::fs::remove_dir_all(&s.tmp);
             }

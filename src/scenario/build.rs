@@ -212,36 +212,16 @@ fn length(v: &[f64], field: &str) -> Result<(), FieldError> {
 /// about 6 KB, so a run of this length holds about 3 GB.
 pub const MAX_SAMPLES: usize = 500_000;
 
-/// Most substeps per sample (engine or analytic): a sample then costs up to ~0.2 s, and Ctrl-C
-/// is honoured between samples.
+/// Most substeps per sample (engine or analytic). A sample may still take long (10 000
+/// substeps of 1 000 PGS iterations on `rorr`'s impulse plant: 100 s); Ctrl-C does not wait
+/// for it (the command ends itself half a second after the signal, removing what it staged).
 pub const MAX_SUBSTEPS: usize = 10_000;
 
-/// Most joints (coordinates) a model may have: space robots have 6 to 50; a 5 000-joint chain
-/// is a mistake or an attack, refused before anything is built. (What a sample of the model
-/// costs is bounded too, [`MAX_SAMPLE_WORK`].)
-pub const MAX_JOINTS: usize = 64;
-
-/// Most engine work one sample may take, in units of about 0.25 us (measured on the project's
-/// 2-core machine under load): a sample of `n` joints, `b` bodies, `s` substeps and `p` PGS
-/// iterations costs `(1 + n) s (p b + n^3 / 16)` units. rapier's impulse solver costs `s p b`
-/// per step; its multibody rebuilds its mass matrix, `n^3 / 16` in the same units, every
-/// substep; and a probed sample (the first, middle and last) steps a copy of each engine once
-/// per joint on top of its own step. Ctrl-C is honoured between samples (rapier's substeps run
-/// inside one call), so this bound, about a second, is what makes it act within one. The
-/// shipped scenarios take 16 000 to 150 000 units; `rorr` with 10 000 substeps and 1 000 PGS
-/// iterations (101 s to stop on Ctrl-C) would take 1.0e9.
-pub const MAX_SAMPLE_WORK: f64 = 4e6;
-
-/// The engine work of one sample ([`MAX_SAMPLE_WORK`]) and its formula, for messages.
-fn sample_work(joints: usize, bodies: usize, substeps: usize, pgs: usize) -> (f64, String) {
-    let (n, b, s, p) = (joints as f64, bodies as f64, substeps as f64, pgs as f64);
-    let work = (1.0 + n) * s * (p * b + n.powi(3) / 16.0);
-    let formula = format!(
-        "(1 + {joints} joints) x {substeps} substeps x ({pgs} PGS iterations x {bodies} bodies \
-         + {joints}^3 / 16)"
-    );
-    (work, formula)
-}
+/// Most joints (coordinates) a model may have: space robots have 6 to 50, two humanoids with
+/// their hands about 120; a 5 000-joint chain is a mistake or an attack, refused before
+/// anything is built. (rapier's multibody rebuilds its mass matrix every substep, so a sample
+/// grows with the cube of the joints: 128 joints take about a second a sample at 33 substeps.)
+pub const MAX_JOINTS: usize = 128;
 
 /// Most bodies a model may have: the object and one body per joint (a tree rooted at the
 /// object).
@@ -683,27 +663,10 @@ pub(crate) fn build(
             return Err(FieldError::new(
                 field,
                 format!(
-                    "{n} substeps per sample is more than the {MAX_SUBSTEPS} a sample may take \
-                     (Ctrl-C is honoured between samples)"
+                    "{n} substeps per sample is more than the {MAX_SUBSTEPS} a sample may take"
                 ),
             ));
         }
-    }
-    let (work, formula) = sample_work(
-        system.dof(),
-        system.bodies.len(),
-        engine.substeps,
-        engine.pgs_iterations,
-    );
-    if work > MAX_SAMPLE_WORK {
-        return Err(FieldError::new(
-            "engine.substeps",
-            format!(
-                "a sample would take {work:.2e} units of engine work, {formula}, more than the \
-                 {MAX_SAMPLE_WORK:e} (about a second) a sample may take: Ctrl-C is honoured \
-                 between samples; fewer substeps, PGS iterations or joints"
-            ),
-        ));
     }
     let samples = run_samples(&raw.task, control.period)?;
     let longest = control

@@ -14,9 +14,7 @@ mod presets;
 pub mod read;
 pub mod urdf;
 
-pub use build::{
-    rpy_deg, MAX_BODIES, MAX_JOINTS, MAX_SAMPLES, MAX_SAMPLE_WORK, MAX_SUBSTEPS, MAX_VISUALS,
-};
+pub use build::{rpy_deg, MAX_BODIES, MAX_JOINTS, MAX_SAMPLES, MAX_SUBSTEPS, MAX_VISUALS};
 pub use error::ScenarioError;
 pub use fields::{canonical_path, CoordinateField, NumberField, NumberKind};
 pub use overrides::apply_override;

@@ -867,10 +867,9 @@ fn long_chain(n: usize) -> String {
     format!(r#"<robot name="t">{}</robot>"#, parts.concat())
 }
 
-/// Issue 18, item 9: a 5 000-joint URDF loaded (15.5 s) and ran at 43 s a sample, deaf to
-/// Ctrl-C meanwhile; `rorr` with 10 000 substeps and 1 000 PGS iterations took 101 s to act on
-/// SIGINT. Now a model beyond the joint and visual limits, and settings whose sample would cost
-/// more than the bound, are refused before anything runs: exit 1, the limit in the message.
+/// Issue 18, item 9: a 5 000-joint URDF loaded (15.5 s) and ran at 43 s a sample. Now a model
+/// beyond the joint and visual limits is refused before anything runs: exit 1, the limit in
+/// the message.
 #[cfg(unix)]
 #[test]
 fn item9_a_model_or_a_sample_beyond_its_cost_is_refused() {
@@ -898,8 +897,23 @@ fn item9_a_model_or_a_sample_beyond_its_cost_is_refused() {
         )),
         "{e}"
     );
-    let ran = guarded(
-        &[
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+/// Issue 18, item 9: Ctrl-C waited for the sample: `rorr --engine impulse` with 10 000
+/// substeps and 1 000 PGS iterations (about 100 s a sample) took 101 s to act on SIGINT. Now the
+/// command stops on its own between samples, or, when the sample outlasts half a second, the
+/// handler removes what the run staged and ends it: exit 130 and no `--out` left (the run
+/// created it). The signal is sent once the run has staged its outputs, which it does after
+/// installing its handler and before the first sample; the guard (30 s from the signal) is
+/// against a hang: the sample it interrupts would take a minute and more.
+#[cfg(unix)]
+#[test]
+fn item9_sigint_is_honoured_within_a_sample_whatever_it_costs() {
+    let dir = scratch("sigint-cost");
+    let out = dir.join("out");
+    let mut child = support::bin()
+        .args([
             "run",
             "validation/scenarios/rorr.toml",
             "--engine",
@@ -908,41 +922,6 @@ fn item9_a_model_or_a_sample_beyond_its_cost_is_refused() {
             "engine.substeps=10000",
             "--set",
             "engine.pgs_iterations=1000",
-            "--out",
-            dir.join("out").to_str().unwrap(),
-        ],
-        60,
-    );
-    assert_refused(&ran, "engine.substeps: a sample would take 1.00e9 units");
-    assert!(!dir.join("out").exists());
-    std::fs::remove_dir_all(&dir).ok();
-}
-
-/// Issue 18, item 9: Ctrl-C waited for the sample. Now the costliest sample a scenario may
-/// have is bounded, so SIGINT sent while a sweep runs `rorr` at the bound (1 000 substeps, 35
-/// PGS iterations on the impulse plant: 3.96e6 of the 4e6 units) stops it with exit 130,
-/// leaving no `--out` (the sweep created it). The signal is sent once the sweep has staged its
-/// outputs, which it does after installing its handler and before the variant runs; the guard
-/// (30 s from the signal) is against a hang, the variant it interrupts would take hours.
-#[cfg(unix)]
-#[test]
-fn item9_sigint_is_honoured_within_a_sample_at_the_cost_bound() {
-    let dir = scratch("sigint-cost");
-    let out = dir.join("out");
-    let mut child = support::bin()
-        .args([
-            "sweep",
-            "validation/scenarios/rorr.toml",
-            "--engine",
-            "impulse",
-            "--vary",
-            "task.hold=300:300:1",
-            "--set",
-            "engine.substeps=1000",
-            "--set",
-            "engine.pgs_iterations=35",
-            "--threads",
-            "1",
             "--out",
         ])
         .arg(&out)
@@ -960,7 +939,7 @@ fn item9_sigint_is_honoured_within_a_sample_at_the_cost_bound() {
         }
         assert!(
             child.try_wait().unwrap().is_none(),
-            "the sweep ended before it staged its outputs"
+            "the run ended before it staged its outputs"
         );
     }
     // SAFETY: signalling our own child.
