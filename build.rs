@@ -49,4 +49,14 @@ fn main() {
         println!("cargo:rerun-if-changed={}", p.display());
     }
     println!("cargo:rerun-if-changed=build.rs");
+    // With the `mujoco` feature, the folder `scripts/mujoco.sh` links `libmujoco` from (the one
+    // `mujoco-rs` links against) goes into the binaries as an rpath, so they run without
+    // `LD_LIBRARY_PATH`.
+    if std::env::var_os("CARGO_FEATURE_MUJOCO").is_some() {
+        if let Some(dir) = std::env::var_os("MUJOCO_DYNAMIC_LINK_DIR") {
+            let dir = std::path::PathBuf::from(dir);
+            println!("cargo:rustc-link-arg=-Wl,-rpath,{}", dir.display());
+        }
+    }
+    println!("cargo:rerun-if-env-changed=MUJOCO_DYNAMIC_LINK_DIR");
 }

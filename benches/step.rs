@@ -22,7 +22,7 @@ use freefloat::output::report::{settings_json, Report};
 use freefloat::plant::{
     analytic::AnalyticPlant,
     rapier::{ImpulsePlant, MultibodyPlant},
-    registry, Plant,
+    Plant,
 };
 use freefloat::run::{run_job, Mode};
 use freefloat::scenario::{self, Scenario};
@@ -110,7 +110,13 @@ fn bench_pieces(c: &mut Criterion) {
 
 /// The main job (analytic + multibody closed loop, analysed and reported), optionally logged.
 fn main_job(sc: &Scenario, log: Option<&std::path::Path>) {
-    let job = run_job(sc, &[&registry::MULTIBODY], Mode::ClosedLoop, |_, _| Ok(())).unwrap();
+    let job = run_job(
+        sc,
+        &[&freefloat::plant::rapier::MULTIBODY],
+        Mode::ClosedLoop,
+        |_, _| Ok(()),
+    )
+    .unwrap();
     let analyses = analyze_job(sc, &job);
     let report = Report::of(sc, &job, &analyses);
     if let Some(path) = log {

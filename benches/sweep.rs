@@ -12,7 +12,6 @@
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use freefloat::output::sweep::variant_report;
-use freefloat::plant::registry;
 use freefloat::run::sweep::{Plan, Pool, Vary};
 use freefloat::run::Mode;
 use freefloat::scenario;
@@ -60,7 +59,7 @@ fn bench_sweep(c: &mut Criterion) {
     let set: Vec<String> = SET.iter().map(|s| s.to_string()).collect();
     let base = scenario::load("ro", &set).expect("preset");
     let plan = Plan::new(&base, &set, &[Vary::parse(GRID).unwrap()], None).expect("grid");
-    let engines = [&registry::MULTIBODY];
+    let engines = [&freefloat::plant::rapier::MULTIBODY];
     let mut g = c.benchmark_group("sweep_ro_16_variants");
     g.sample_size(10);
     for threads in [1usize, 2] {

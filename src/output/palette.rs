@@ -1,13 +1,67 @@
 //! One palette for everything a person looks at: the 3-D scene of the MCAP log, the SVG plots
 //! and the series of the viewer layout (`validation/foxglove-layout.json`).
 //!
-//! Each plant's hue is its registry colour ([`PlantKind::color`]: Paul Tol's "vibrant" cyan,
-//! orange and magenta, which stay apart for the common colour-vision deficiencies); this module adds
-//! what the registry does not say: how opaque each plant is drawn in the scene, and the
-//! neutral colours of the desired pose and of the text. A test checks that the layout's series
-//! colours are the registry's, so the viewer and the plots cannot drift apart.
+//! Each plant's hue is keyed by its kind ([`color`]: Paul Tol's "vibrant" cyan, orange,
+//! magenta and teal, which stay apart for the common colour-vision deficiencies); this module
+//! also says how opaque each plant is drawn in the scene, and the neutral colours of the
+//! desired pose and of the text. A test checks that the layout's series colours are these, so
+//! the viewer and the plots cannot drift apart. Colours are presentation: the plant layer
+//! knows none.
 
-use crate::plant::{PlantKind, Rgb, Role};
+use crate::plant::{PlantKind, Role};
+
+/// An RGB colour, components in \[0, 1\].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Rgb {
+    /// Red.
+    pub r: f32,
+    /// Green.
+    pub g: f32,
+    /// Blue.
+    pub b: f32,
+}
+
+impl Rgb {
+    /// The colour of 8-bit components `r, g, b` (`Rgb::bytes(0x33, 0xbb, 0xee)` is `#33bbee`).
+    pub const fn bytes(r: u8, g: u8, b: u8) -> Rgb {
+        Rgb {
+            r: r as f32 / 255.0,
+            g: g as f32 / 255.0,
+            b: b as f32 / 255.0,
+        }
+    }
+
+    /// The 8-bit components, rounded.
+    pub fn to_bytes(self) -> [u8; 3] {
+        let u = |x: f32| (x.clamp(0.0, 1.0) * 255.0).round() as u8;
+        [u(self.r), u(self.g), u(self.b)]
+    }
+
+    /// `#rrggbb`, lower case: the form the viewer layout and the SVG plots use.
+    pub fn hex(self) -> String {
+        let [r, g, b] = self.to_bytes();
+        format!("#{r:02x}{g:02x}{b:02x}")
+    }
+}
+
+/// A plant's colour wherever it is drawn: the 3-D scene, the SVG plots and the series of
+/// `validation/foxglove-layout.json`. Paul Tol's "vibrant" colours: they stay apart for the
+/// common colour-vision deficiencies, and the first three share one lightness (57%), so that
+/// a viewer which darkens a series (Foxglove 1.48 draws plot points 30% darker) still shows
+/// the hue. A plant this palette does not know is drawn in Tol's grey.
+pub fn color(kind: &PlantKind) -> Rgb {
+    match kind.name {
+        // Tol "vibrant" cyan.
+        "analytic" => Rgb::bytes(0x33, 0xbb, 0xee),
+        // Tol "vibrant" orange.
+        "multibody" => Rgb::bytes(0xee, 0x77, 0x33),
+        // Tol "vibrant" magenta.
+        "impulse" => Rgb::bytes(0xee, 0x33, 0x77),
+        // Tol "vibrant" teal.
+        "mujoco" => Rgb::bytes(0x00, 0x99, 0x88),
+        _ => Rgb::bytes(0xbb, 0xbb, 0xbb),
+    }
+}
 
 /// A colour with opacity, components in \[0, 1\].
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -37,12 +91,12 @@ pub const GHOST_EDGE: Rgba = Rgba {
 /// Text of the scene's labels when a plant's own colour would be too light to read.
 pub const TEXT: Rgb = Rgb::bytes(0x1a, 0x1a, 0x1a);
 
-/// How a plant's bodies are drawn in the scene: its registry colour, the reference opaque and
+/// How a plant's bodies are drawn in the scene: its [`color`], the reference opaque and
 /// the engine models slightly translucent (they are drawn beside it, see the display offsets
 /// of `output::mcap::write`, and the translucency says "a copy, drawn for comparison").
 pub fn scene_fill(kind: &PlantKind) -> Rgba {
     Rgba {
-        rgb: kind.color,
+        rgb: color(kind),
         a: match kind.role {
             Role::Reference => 1.0,
             Role::Engine => 0.8,

@@ -18,7 +18,7 @@
 
 use crate::control::TaskSpace;
 use crate::output::palette;
-use crate::plant::Rgb;
+use crate::output::palette::Rgb;
 use crate::run::{Sample, Trajectory};
 use crate::se3;
 use plotters::coord::Shift;
@@ -117,9 +117,9 @@ struct Panel {
 /// The style of trajectory `i`'s curve: the reference (first) wide beneath, the engines on top.
 fn plant_style(i: usize, t: &Trajectory, dashed: bool) -> Style {
     if i == 0 {
-        Style::reference(t.plant.color)
+        Style::reference(palette::color(t.plant))
     } else {
-        Style::engine(t.plant.color, dashed)
+        Style::engine(palette::color(t.plant), dashed)
     }
 }
 
@@ -316,7 +316,7 @@ fn difference_curves(
         .map(|(t, pts)| Curve {
             label: format!("{} {what}", t.name()).trim_end().to_string(),
             points: pts.clone(),
-            style: Style::engine(t.plant.color, dashed),
+            style: Style::engine(palette::color(t.plant), dashed),
         })
         .collect()
 }
@@ -442,7 +442,7 @@ pub struct SweepSeries {
     /// The legend.
     pub label: String,
     /// The plant's colour.
-    pub color: crate::plant::Rgb,
+    pub color: Rgb,
     /// Which of several curves of one plant (0 for the first): later ones are lighter, odd
     /// ones dashed.
     pub shade: usize,

@@ -212,7 +212,7 @@ fn figure_series(
             }
             series.push(SweepSeries {
                 label,
-                color: p.color,
+                color: crate::output::palette::color(p),
                 shade: g,
                 shades: groups,
                 line,

@@ -13,7 +13,7 @@
 //! sample instead of `4 substeps`. The covariance is what the suite's
 //! `gjm_is_covariant_under_rigid_motion_of_the_scene` checks.
 
-use super::{registry, Plant, PlantError, Readings};
+use super::{Plant, PlantError, PlantKind, Readings, Role};
 use crate::algorithms::gjm::{
     object_twist, object_twist_prepared, prepare_configuration, GjmWorkspace,
 };
@@ -23,6 +23,16 @@ use crate::model::System;
 use crate::se3::{dexp_inv, exp};
 use crate::state::{State, Twist};
 use nalgebra::{DVector, Isometry3, Point3, Translation3, Vector3};
+
+/// The analytic momentum-conserving stepper: the reference.
+pub static ANALYTIC: PlantKind = PlantKind {
+    name: "analytic",
+    description: "the analytic stepper: joint rates held, object pose from momentum conservation",
+    role: Role::Reference,
+    build: |sys, initial, s| Ok(Box::new(AnalyticPlant::new(sys, initial, &s.analytic))),
+    settings: |s| serde_json::json!({ "substeps": s.analytic.substeps }),
+    set_substeps: |s, n| s.analytic.substeps = n,
+};
 
 /// Settings of the analytic plant.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
@@ -85,7 +95,7 @@ impl AnalyticPlant {
         forward_kinematics(&self.sys, &self.stage, &mut self.kin);
         prepare_configuration(&self.sys, &self.kin, &mut self.ws).map_err(|source| {
             PlantError::Numeric {
-                plant: registry::ANALYTIC.name,
+                plant: ANALYTIC.name,
                 time: self.time,
                 source,
             }
@@ -175,8 +185,8 @@ impl AnalyticPlant {
 }
 
 impl Plant for AnalyticPlant {
-    fn kind(&self) -> &'static registry::PlantKind {
-        &registry::ANALYTIC
+    fn kind(&self) -> &'static PlantKind {
+        &ANALYTIC
     }
 
     fn system(&self) -> &System {

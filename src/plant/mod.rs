@@ -1,14 +1,17 @@
 //! The plants the controller drives, behind one [`Plant`] trait so that the harness cannot
 //! tell them apart: the analytic momentum-conserving stepper ([`analytic`]) and the
 //! rapier3d-f64 engine in two formulations ([`rapier`]): reduced-coordinate multibody and rigid
-//! bodies with impulse joints. Which plants exist, what they are called, their colour and how
-//! each is built is the [`registry`]; nothing above this layer names a concrete plant.
+//! bodies with impulse joints; and MuJoCo 3.17 ([`mujoco`], with the cargo feature `mujoco`).
+//! Each plant defines its [`PlantKind`] (name, role, how it is built) beside its code; the
+//! [`registry`] lists them; nothing above this layer names a concrete plant.
 
 pub mod analytic;
+pub mod kind;
+pub mod mujoco;
 pub mod rapier;
 pub mod registry;
 
-pub use registry::{PlantKind, PlantSettings, Rgb, Role};
+pub use kind::{PlantKind, PlantSettings, Role};
 
 use crate::algorithms::NumericError;
 use crate::model::System;
@@ -107,7 +110,7 @@ pub struct Readings {
 /// The readings describe the plant *at the current sample*: after [`Plant::advance`], at the
 /// end of the sample just completed, with the rate the plant actually has there.
 pub trait Plant: Send {
-    /// What kind of plant this is (name, colour, settings).
+    /// What kind of plant this is (name, role, settings).
     fn kind(&self) -> &'static PlantKind;
     /// The system it models.
     fn system(&self) -> &System;

@@ -44,7 +44,7 @@ pub fn convergence_runs(
     let mut levels = Vec::new();
     for &m in substeps {
         let mut settings = sc.plants.clone();
-        settings.engine.substeps = m;
+        (plant.set_substeps)(&mut settings, m);
         let started = std::time::Instant::now();
         let mut p = plant.build(&sc.system, &sc.initial, &settings)?;
         let engine = run(sc, &mut [p.as_mut()], &drive, &[], |_, _| Ok(()))?.remove(0);

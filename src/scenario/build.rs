@@ -11,6 +11,7 @@ use crate::control::{ControlConfig, CourseSpec, TaskSpace};
 use crate::model::limits::{check_magnitude, MAX_LENGTH};
 use crate::model::{validate_body, At, Body, Joint, ModelError, Robot, System, Visual};
 use crate::plant::analytic::AnalyticSettings;
+use crate::plant::mujoco::MujocoSettings;
 use crate::plant::rapier::EngineSettings;
 use crate::plant::PlantSettings;
 use crate::state::State;
@@ -512,11 +513,19 @@ pub(crate) fn build(
         drive: raw.engine.drive,
     };
     engine.validate().map_err(field_of)?;
+    let mujoco = MujocoSettings {
+        integrator: raw.mujoco.integrator,
+        substeps: raw.mujoco.substeps,
+        drive: raw.mujoco.drive,
+        kv: raw.mujoco.kv,
+    };
+    mujoco.validate().map_err(field_of)?;
     if raw.analytic.substeps == 0 {
         return Err(FieldError::new("analytic.substeps", "must be at least 1"));
     }
     for (n, field) in [
         (engine.substeps, "engine.substeps"),
+        (mujoco.substeps, "mujoco.substeps"),
         (raw.analytic.substeps, "analytic.substeps"),
     ] {
         if n > MAX_SUBSTEPS {
@@ -563,6 +572,7 @@ pub(crate) fn build(
                 substeps: raw.analytic.substeps,
             },
             engine,
+            mujoco,
         },
         samples,
         source,

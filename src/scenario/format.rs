@@ -4,6 +4,7 @@
 
 use crate::control::NullSpace;
 use crate::model::JointKind;
+use crate::plant::mujoco::{Integrator, MujocoSettings};
 use crate::plant::rapier::{EngineSettings, JointDrive};
 use nalgebra::Matrix3;
 use serde::{Deserialize, Deserializer, Serialize};
@@ -388,6 +389,52 @@ pub struct RawScenario {
     /// The rapier engine plants.
     #[serde(default)]
     pub engine: RawEngine,
+    /// The MuJoCo plant (read in every build; used when the `mujoco` feature is built).
+    #[serde(default)]
+    pub mujoco: RawMujoco,
+}
+
+/// The `[mujoco]` section: settings of the MuJoCo plant.
+#[derive(Debug, Clone, Copy, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawMujoco {
+    /// `euler`, `implicitfast` or `rk4`.
+    #[serde(default = "default_mujoco_integrator")]
+    pub integrator: Integrator,
+    /// MuJoCo steps per controller sample.
+    #[serde(default = "default_mujoco_substeps")]
+    pub substeps: usize,
+    /// `kinematic` (rates prescribed) or `motor` (velocity actuators).
+    #[serde(default = "default_mujoco_drive")]
+    pub drive: JointDrive,
+    /// Gain of the motor drive's velocity actuators \[N m s/rad or N s/m\].
+    #[serde(default = "default_mujoco_kv")]
+    pub kv: f64,
+}
+
+fn default_mujoco_integrator() -> Integrator {
+    MujocoSettings::default().integrator
+}
+fn default_mujoco_substeps() -> usize {
+    MujocoSettings::default().substeps
+}
+fn default_mujoco_drive() -> JointDrive {
+    MujocoSettings::default().drive
+}
+fn default_mujoco_kv() -> f64 {
+    MujocoSettings::default().kv
+}
+
+impl Default for RawMujoco {
+    fn default() -> Self {
+        let d = MujocoSettings::default();
+        Self {
+            integrator: d.integrator,
+            substeps: d.substeps,
+            drive: d.drive,
+            kv: d.kv,
+        }
+    }
 }
 
 /// The `[engine]` section: settings of the rapier plants.

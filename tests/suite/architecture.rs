@@ -70,6 +70,7 @@ const LAYERS: &[(&str, &[&str])] = &[
 /// External crates and the only folders (or files) of `src/` that may name them.
 const CONFINED: &[(&str, &[&str])] = &[
     ("rapier3d_f64", &["plant/rapier/"]),
+    ("mujoco_rs", &["plant/mujoco/"]),
     ("foxglove", &["output/mcap/"]),
     ("mcap", &["output/mcap/"]),
     ("prost", &["output/mcap/"]),
@@ -86,7 +87,16 @@ const CONFINED: &[(&str, &[&str])] = &[
 ];
 
 /// Names of concrete plants, which only the registry and the plant's own files may use.
-const CONCRETE_PLANTS: &[&str] = &["AnalyticPlant", "MultibodyPlant", "ImpulsePlant"];
+const CONCRETE_PLANTS: &[&str] = &[
+    "AnalyticPlant",
+    "MultibodyPlant",
+    "ImpulsePlant",
+    "MujocoPlant",
+];
+
+/// The kinds each plant defines beside its code (`plant/analytic.rs`, `plant/rapier/`,
+/// `plant/mujoco/`): the run layer builds plants through the registry, never by one of these.
+const PLANT_KINDS: &[&str] = &["::ANALYTIC", "::MULTIBODY", "::IMPULSE", "::MUJOCO"];
 
 fn sources(dir: &Path, out: &mut Vec<PathBuf>) {
     for e in std::fs::read_dir(dir).expect("read src/") {
@@ -168,6 +178,16 @@ fn names_crate(code: &str, krate: &str) -> bool {
     })
 }
 
+/// Whether the line `code` of the file `rel` (under `src/`) is a plant naming the registry: the
+/// registry lists the plants, so a plant file (anything under `plant/` but the registry itself
+/// and `plant/mod.rs`, which declares it) that names `registry` closes the circle.
+fn names_registry_from_a_plant(rel: &str, code: &str) -> bool {
+    rel.starts_with("plant/")
+        && rel != "plant/registry.rs"
+        && rel != "plant/mod.rs"
+        && code.contains("registry")
+}
+
 #[test]
 fn imports_follow_the_layers() {
     let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("src");
@@ -212,17 +232,16 @@ fn imports_follow_the_layers() {
                     ));
                 }
             }
-            if r.starts_with("run/")
-                && [
-                    "registry::ANALYTIC",
-                    "registry::MULTIBODY",
-                    "registry::IMPULSE",
-                ]
-                .iter()
-                .any(|k| c.contains(k))
-            {
+            if r.starts_with("run/") && PLANT_KINDS.iter().any(|k| c.contains(k)) {
                 broken.push(format!(
-                    "{at}: the run layer names a registry entry: {}",
+                    "{at}: the run layer names a plant kind: {}",
+                    line.trim()
+                ));
+            }
+            if names_registry_from_a_plant(&r, &c) {
+                broken.push(format!(
+                    "{at}: a plant imports the registry back (the registry lists the plants, \
+                     each plant defines its own kind): {}",
                     line.trim()
                 ));
             }
@@ -253,6 +272,22 @@ fn imports_follow_the_layers() {
 /// would prove nothing).
 #[test]
 fn the_architecture_check_catches_what_it_forbids() {
+    assert!(names_registry_from_a_plant(
+        "plant/rapier/multibody.rs",
+        "use crate::plant::{registry, Plant};"
+    ));
+    assert!(names_registry_from_a_plant(
+        "plant/mujoco/mod.rs",
+        "plant: super::super::registry::MUJOCO.name,"
+    ));
+    assert!(!names_registry_from_a_plant(
+        "plant/registry.rs",
+        "&super::rapier::MULTIBODY,"
+    ));
+    assert!(!names_registry_from_a_plant(
+        "run/job.rs",
+        "use crate::plant::{registry, Plant};"
+    ));
     assert_eq!(layers_named("use crate::scenario::Scenario;"), ["scenario"]);
     assert_eq!(
         layers_named("let x = crate::output::report::fmt_num(1.0);"),

@@ -21,7 +21,7 @@ use freefloat::analysis::{FigureId, Stats};
 use freefloat::plant::analytic::{AnalyticPlant, AnalyticSettings};
 use freefloat::plant::{
     rapier::{ImpulsePlant, MultibodyPlant},
-    registry, Plant,
+    Plant,
 };
 use freefloat::run::harness::run_reference;
 use freefloat::run::studies::convergence_runs;
@@ -295,7 +295,12 @@ fn closed_loop_engine_reaches_the_task_like_the_analytic_plant() {
 #[test]
 fn kinematic_drive_converges_at_first_order_with_no_floor() {
     let sc = preset("ror", &["engine.drive=\"kinematic\""]);
-    let runs = convergence_runs(&sc, &registry::MULTIBODY, &[8, 16, 32, 64, 128]).unwrap();
+    let runs = convergence_runs(
+        &sc,
+        &freefloat::plant::rapier::MULTIBODY,
+        &[8, 16, 32, 64, 128],
+    )
+    .unwrap();
     let study = convergence(&sc, &runs, AGREEMENT_TARGET);
     let o = &study.orders;
     let finest = study.levels.last().unwrap();
@@ -371,7 +376,7 @@ fn error_budget_of_the_motor_drive_is_mostly_the_drive_and_adds_up() {
             "engine.drive=\"motor\"",
         ],
     );
-    let runs = convergence_runs(&sc, &registry::MULTIBODY, &[10]).unwrap();
+    let runs = convergence_runs(&sc, &freefloat::plant::rapier::MULTIBODY, &[10]).unwrap();
     let l = &convergence(&sc, &runs, AGREEMENT_TARGET).levels[0];
     println!(
         "motor drive, 1 ms: final {:.3e} m / {:.3e} deg = drive {:.3e} m / {:.3e} deg + \
@@ -590,7 +595,7 @@ fn plants_reject_malformed_commands_instead_of_panicking() {
 #[test]
 fn the_study_recommends_the_substeps_the_closed_loop_search_found() {
     let sc = preset("ror", &[]);
-    let runs = convergence_runs(&sc, &registry::MULTIBODY, &[64, 128]).unwrap();
+    let runs = convergence_runs(&sc, &freefloat::plant::rapier::MULTIBODY, &[64, 128]).unwrap();
     let t = convergence(&sc, &runs, AGREEMENT_TARGET).substeps_for_target;
     println!("R-O-R, substeps for 1e-5 from 64/128: {t:?}");
     let n = t.all.expect("every figure converges");
@@ -607,7 +612,7 @@ fn the_study_recommends_the_substeps_the_closed_loop_search_found() {
         let sc = preset("ror", &[&format!("engine.substeps={substeps}")]);
         let t = freefloat::run::run_job(
             &sc,
-            &[&registry::MULTIBODY],
+            &[&freefloat::plant::rapier::MULTIBODY],
             freefloat::run::Mode::ClosedLoop,
             |_, _| Ok(()),
         )

@@ -29,7 +29,6 @@ use freefloat::output::mcap::scan::{
 };
 use freefloat::output::mcap::{self as log, LogError, Truncation};
 use freefloat::output::report::Report;
-use freefloat::plant::registry;
 use freefloat::run::{run_job, Mode};
 use freefloat::scenario::Scenario;
 use proptest::prelude::*;
@@ -59,7 +58,13 @@ const STATE: &str = "/multibody/state";
 
 /// Runs `sc` (analytic + multibody, closed loop) and writes its log with the library's writer.
 fn write_log(sc: &Scenario, path: &Path) -> Vec<u8> {
-    let job = run_job(sc, &[&registry::MULTIBODY], Mode::ClosedLoop, |_, _| Ok(())).unwrap();
+    let job = run_job(
+        sc,
+        &[&freefloat::plant::rapier::MULTIBODY],
+        Mode::ClosedLoop,
+        |_, _| Ok(()),
+    )
+    .unwrap();
     let analyses = analyze_job(sc, &job);
     let report = Report::of(sc, &job, &analyses).to_json().to_string();
     let meta = support::log_meta(sc, Default::default());

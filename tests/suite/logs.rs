@@ -48,7 +48,13 @@ fn meta(sc: &Scenario) -> LogMeta {
 
 /// The analytic plant and the multibody, closed loop, analysed.
 fn job(sc: &Scenario) -> (Job, Vec<PlantAnalysis>) {
-    let job = run_job(sc, &[&registry::MULTIBODY], Mode::ClosedLoop, |_, _| Ok(())).unwrap();
+    let job = run_job(
+        sc,
+        &[&freefloat::plant::rapier::MULTIBODY],
+        Mode::ClosedLoop,
+        |_, _| Ok(()),
+    )
+    .unwrap();
     let analyses = analyze_job(sc, &job);
     (job, analyses)
 }
@@ -70,7 +76,11 @@ fn logged_run(
     let n = stop_at.unwrap_or(job.trajectories[0].samples.len());
     for k in 0..n {
         let samples: Vec<_> = job.trajectories.iter().map(|t| &t.samples[k]).collect();
-        let metrics = vec![source_metrics(&registry::MULTIBODY, &analyses[1], k)];
+        let metrics = vec![source_metrics(
+            &freefloat::plant::rapier::MULTIBODY,
+            &analyses[1],
+            k,
+        )];
         log.log_step(k, samples[0].t, &samples, &metrics)
             .expect("sample logged");
     }

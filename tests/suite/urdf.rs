@@ -1366,7 +1366,7 @@ fn issue_multibody_root_with_off_centre_com_does_not_drift() {
         ],
     )
     .unwrap();
-    let engines = [&registry::MULTIBODY];
+    let engines = [&freefloat::plant::rapier::MULTIBODY];
     let job = run_job(&sc, &engines, Mode::ClosedLoop, |_, _| Ok(())).unwrap();
     let a = analyze_job(&sc, &job);
     let drift = a[1]

@@ -76,7 +76,10 @@ fn layout_uses_current_keys_units_and_the_registry_palette() {
     let layout = layout();
     let plots = plots_of(&layout);
     assert!(plots.len() >= 5, "{} plot panels", plots.len());
-    let colours: BTreeMap<&str, String> = PLANTS.iter().map(|k| (k.name, k.color.hex())).collect();
+    let colours: BTreeMap<&str, String> = PLANTS
+        .iter()
+        .map(|k| (k.name, palette::color(k).hex()))
+        .collect();
     for (id, c) in &plots {
         assert!(!c.contains_key("title"), "{id}: legacy key 'title'");
         let t = c["foxglovePanelTitle"]
@@ -404,7 +407,7 @@ fn svg_plots_use_generic_text_the_palette_and_legends_like_their_curves() {
     write_plots(&paths, &sc.name, sc.control.space, &job.trajectories).unwrap();
     let mut allowed: BTreeSet<String> = PLANTS
         .iter()
-        .map(|k| k.color.hex().to_uppercase())
+        .map(|k| palette::color(k).hex().to_uppercase())
         .collect();
     allowed.insert(palette::DESIRED.hex().to_uppercase());
     for path in &paths {

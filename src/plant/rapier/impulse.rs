@@ -6,13 +6,33 @@
 use super::build::{read_mass_properties, rigid_body, to_iso, to_na};
 use super::joint::{anchor_gap, coordinate, engine_joint, generic_joint, joint_frames, rate};
 use super::settings::EngineSettings;
+use super::settings::JointDrive;
 use super::world::World;
 use crate::algorithms::kinematics::Kinematics;
 use crate::model::System;
-use crate::plant::{registry, Plant, PlantError, Readings};
+use crate::plant::{Plant, PlantError, PlantKind, Readings, Role};
 use crate::state::{Momentum, State, Twist};
 use nalgebra::{DVector, Isometry3, Vector3};
 use rapier3d_f64::prelude::*;
+
+/// rapier's rigid bodies with impulse joints.
+pub static IMPULSE: PlantKind = PlantKind {
+    name: "impulse",
+    description: "rapier3d-f64 rigid bodies joined by impulse joints",
+    role: Role::Engine,
+    build: |sys, initial, s| Ok(Box::new(ImpulsePlant::new(sys, initial, &s.engine)?)),
+    // The impulse joints always carry velocity motors, whatever `engine.drive` says.
+    settings: |s| {
+        let e = &s.engine;
+        serde_json::json!({
+            "substeps": e.substeps,
+            "drive": JointDrive::Motor.name(),
+            "pgs_iterations": e.pgs_iterations,
+            "motor_gain": e.motor_gain,
+        })
+    },
+    set_substeps: |s, n| s.engine.substeps = n,
+};
 
 /// The impulse-joint plant.
 #[derive(Clone)]
@@ -37,7 +57,7 @@ impl ImpulsePlant {
         // momentum of a robot with a massless leaf drifts by 98 % of its scale).
         if let Some(b) = sys.bodies.iter().find(|b| b.is_massless()) {
             return Err(PlantError::Build {
-                plant: registry::IMPULSE.name,
+                plant: IMPULSE.name,
                 reason: format!(
                     "body '{}' is massless: rapier gives a massless rigid body an infinite \
                      effective mass (inverse mass 0), so its impulse joints would hold the \
@@ -174,8 +194,8 @@ impl ImpulsePlant {
 }
 
 impl Plant for ImpulsePlant {
-    fn kind(&self) -> &'static registry::PlantKind {
-        &registry::IMPULSE
+    fn kind(&self) -> &'static PlantKind {
+        &IMPULSE
     }
 
     fn system(&self) -> &System {

@@ -10,6 +10,6 @@ mod multibody;
 mod settings;
 mod world;
 
-pub use impulse::ImpulsePlant;
-pub use multibody::MultibodyPlant;
+pub use impulse::{ImpulsePlant, IMPULSE};
+pub use multibody::{MultibodyPlant, MULTIBODY};
 pub use settings::{EngineSettings, JointDrive};

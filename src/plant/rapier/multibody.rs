@@ -37,10 +37,34 @@ use crate::algorithms::kinematics::Kinematics;
 use crate::algorithms::momentum::total_momentum;
 use crate::algorithms::NumericError;
 use crate::model::System;
-use crate::plant::{registry, Plant, PlantError, Readings};
+use crate::plant::{Plant, PlantError, PlantKind, Readings, Role};
 use crate::state::{State, Twist};
 use nalgebra::{DVector, Matrix3, Matrix6, Translation3, Vector3, Vector6};
 use rapier3d_f64::prelude::*;
+
+/// rapier's reduced-coordinate multibody.
+pub static MULTIBODY: PlantKind = PlantKind {
+    name: "multibody",
+    description: "rapier3d-f64 reduced-coordinate multibody, the object its free root",
+    role: Role::Engine,
+    build: |sys, initial, s| Ok(Box::new(MultibodyPlant::new(sys, initial, &s.engine)?)),
+    settings: |s| {
+        let e = &s.engine;
+        match e.drive {
+            JointDrive::Kinematic => serde_json::json!({
+                "substeps": e.substeps,
+                "drive": e.drive.name(),
+            }),
+            JointDrive::Motor => serde_json::json!({
+                "substeps": e.substeps,
+                "drive": e.drive.name(),
+                "pgs_iterations": e.pgs_iterations,
+                "motor_gain": e.motor_gain,
+            }),
+        }
+    },
+    set_substeps: |s, n| s.engine.substeps = n,
+};
 
 /// The multibody plant.
 #[derive(Clone)]
@@ -69,7 +93,7 @@ impl MultibodyPlant {
     /// Builds the multibody for `sys` at the configuration `initial`, at rest.
     pub fn new(sys: &System, initial: &State, spec: &EngineSettings) -> Result<Self, PlantError> {
         let fail = |reason: String| PlantError::Build {
-            plant: registry::MULTIBODY.name,
+            plant: MULTIBODY.name,
             reason,
         };
         // A motor-driven joint that moves no mass has a zero row in rapier's mass matrix, whose
@@ -340,8 +364,8 @@ impl MultibodyPlant {
 }
 
 impl Plant for MultibodyPlant {
-    fn kind(&self) -> &'static registry::PlantKind {
-        &registry::MULTIBODY
+    fn kind(&self) -> &'static PlantKind {
+        &MULTIBODY
     }
 
     fn system(&self) -> &System {
