@@ -71,3 +71,9 @@ mod cli;
 /// Parameter sweeps: the grid, refusals before running, the CSV against `run`, threads.
 #[path = "suite/sweep.rs"]
 mod sweep;
+
+/// The MuJoCo plant (cargo feature `mujoco`): its mass-matrix J*, momentum across a rate step,
+/// the replay at 1 ms and the integrators' orders.
+#[cfg(feature = "mujoco")]
+#[path = "suite/mujoco.rs"]
+mod mujoco;

@@ -380,6 +380,25 @@ impl MujocoPlant {
         Ok(out)
     }
 
+    /// Each model body's twist (centre-of-mass velocity, angular velocity, world frame), from
+    /// MuJoCo's own Jacobian of the body's centre of mass at the current state.
+    pub fn body_twists(&self) -> Vec<Twist> {
+        let qvel = DVector::from_column_slice(self.data.qvel());
+        let nv = qvel.len();
+        self.body_id
+            .iter()
+            .map(|&b| {
+                let (jp, jr) = self.data.jac_body_com(true, true, b);
+                let jp = DMatrix::from_row_slice(3, nv, &jp);
+                let jr = DMatrix::from_row_slice(3, nv, &jr);
+                Twist {
+                    linear: Vector3::from_column_slice((jp * &qvel).as_slice()),
+                    angular: Vector3::from_column_slice((jr * &qvel).as_slice()),
+                }
+            })
+            .collect()
+    }
+
     /// The settings.
     pub fn settings(&self) -> &MujocoSettings {
         &self.spec
@@ -447,21 +466,7 @@ impl Plant for MujocoPlant {
     fn readings(&self) -> Readings {
         let state = self.state();
         let qvel = DVector::from_column_slice(self.data.qvel());
-        let nv = qvel.len();
-        // Each body's twist from MuJoCo's own Jacobian of its centre of mass.
-        let twists: Vec<Twist> = self
-            .body_id
-            .iter()
-            .map(|&b| {
-                let (jp, jr) = self.data.jac_body_com(true, true, b);
-                let jp = DMatrix::from_row_slice(3, nv, &jp);
-                let jr = DMatrix::from_row_slice(3, nv, &jr);
-                Twist {
-                    linear: Vector3::from_column_slice((jp * &qvel).as_slice()),
-                    angular: Vector3::from_column_slice((jr * &qvel).as_slice()),
-                }
-            })
-            .collect();
+        let twists = self.body_twists();
         let kin = Kinematics::of(&self.sys, &state);
         Readings {
             joint_rates: DVector::from_fn(self.sys.dof(), |j, _| qvel[self.dof_adr[j]]),

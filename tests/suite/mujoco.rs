@@ -1,0 +1,198 @@
+//! The MuJoCo plant (cargo feature `mujoco`, `scripts/mujoco.sh`) against the model it was
+//! built from and against the GJM.
+//!
+//! * Its own model, no integration in it: J* from MuJoCo's mass matrix (`-M_rr^-1 M_rj`)
+//!   equals the GJM's object map to round-off (1e-12 relative) on every shipped scenario.
+//! * The kinematic drive keeps the momentum across a change of the commanded rates on a 3-D
+//!   system (the joint-only impulse from MuJoCo's own `mj_fullM`).
+//! * The open-loop replay at 1 ms against the analytic reference, and the orders of the
+//!   divergence over a ladder of steps: Euler first order.
+
+use crate::support::{preset, SPATIAL_TOML};
+use freefloat::algorithms::gjm::{object_map, GjmWorkspace};
+use freefloat::algorithms::kinematics::Kinematics;
+use freefloat::algorithms::momentum::momentum_scale;
+use freefloat::analysis::convergence::{convergence, AGREEMENT_TARGET};
+use freefloat::plant::mujoco::{MujocoPlant, MUJOCO};
+use freefloat::plant::Plant;
+use freefloat::run::studies::convergence_runs;
+use freefloat::scenario::Scenario;
+use nalgebra::DVector;
+
+/// The shipped scenarios, by their file's stem under `validation/scenarios/`.
+const SHIPPED: [&str; 8] = [
+    "ror", "ro", "rorr", "ee", "singular", "spatial", "urdf_ro", "urdf_ror",
+];
+
+/// A shipped scenario by its stem.
+fn shipped(name: &str) -> Scenario {
+    preset(&format!("validation/scenarios/{name}.toml"), &[])
+}
+
+/// The largest entry of `a - b` over the largest entry of `b`.
+fn rel_diff(a: &nalgebra::Matrix6xX<f64>, b: &nalgebra::Matrix6xX<f64>) -> f64 {
+    (a - b).amax() / b.amax()
+}
+
+/// MuJoCo's own mass matrix gives the GJM's object map: no integration is in this figure, so
+/// anything above round-off would mean MuJoCo was given another robot (a frame, a centre of
+/// mass or an inertia tensor not the model's). 1e-12 relative: the GJM and MuJoCo's CRBA sum
+/// the same composite inertias in different orders, a few hundred ulps on the heaviest
+/// scenario. Checked at the initial pose and at a second pose 0.3 rad away on every joint,
+/// so that no symmetry of the initial pose hides a wrong axis.
+#[test]
+fn mass_matrix_object_map_equals_the_gjm_on_every_shipped_scenario() {
+    let mut worst: f64 = 0.0;
+    for name in SHIPPED {
+        let sc = shipped(name);
+        let sys = &sc.system;
+        let mut ws = GjmWorkspace::new(sys);
+        let mut moved = sc.initial.clone();
+        for j in 0..sys.dof() {
+            moved.q[j] += 0.3 * if j % 2 == 0 { 1.0 } else { -0.7 };
+        }
+        for (pose, state) in [("initial", &sc.initial), ("moved", &moved)] {
+            let plant = MujocoPlant::new(sys, state, &sc.plants.mujoco).unwrap();
+            let engine = plant.engine_object_map().unwrap();
+            let kin = Kinematics::of(sys, state);
+            let gjm = object_map(sys, &kin, &mut ws).unwrap();
+            let e = rel_diff(&engine, &gjm);
+            println!("{name} ({pose}): MuJoCo's -M_rr^-1 M_rj against the GJM: {e:.2e}");
+            worst = worst.max(e);
+            assert!(e < 1e-12, "{name} ({pose}): {e:.3e} relative");
+        }
+    }
+    println!("worst {worst:.2e}");
+}
+
+/// The kinematic drive keeps the momentum across a change of the commanded rates on the 3-D
+/// `spatial` system: the joint-only impulse from MuJoCo's own mass matrix. The change of the
+/// total momentum (the model's sum over MuJoCo's body twists, from MuJoCo's own Jacobians)
+/// across each step is round-off: 1e-13 of the motion's scale allows ~500 ulps for the
+/// Cholesky solve and the sums over the bodies. Both integrator paths (MuJoCo's Euler step and
+/// the plant's RK4) share the impulse; both are run.
+#[test]
+fn kinematic_drive_keeps_momentum_across_a_rate_step_in_3d() {
+    for integrator in ["euler", "rk4"] {
+        let sc = spatial_with(&[&format!("mujoco.integrator=\"{integrator}\"")]);
+        let sys = &sc.system;
+        let mut p = MujocoPlant::new(sys, &sc.initial, &sc.plants.mujoco).unwrap();
+        let scale = |p: &MujocoPlant| {
+            let kin = Kinematics::of(sys, &p.readings().state);
+            momentum_scale(sys, &kin, &p.body_twists())
+        };
+        let steps = [
+            DVector::from_fn(sys.dof(), |j, _| 0.05 * (j as f64 + 1.0).sin()),
+            DVector::from_fn(sys.dof(), |j, _| -0.08 * (j as f64 + 0.5).cos()),
+            DVector::zeros(sys.dof()),
+        ];
+        let mut worst: f64 = 0.0;
+        for (i, qdot) in steps.iter().enumerate() {
+            let (before, s0) = (p.readings().momentum, scale(&p));
+            p.apply(qdot).unwrap();
+            let (r, s1) = (p.readings(), scale(&p));
+            let dp = (r.momentum.linear - before.linear).norm() / s0.0.max(s1.0);
+            let dl = (r.momentum.angular - before.angular).norm() / s0.1.max(s1.1);
+            println!("{integrator} step {i}: |dP| {dp:.2e}, |dL| {dl:.2e} of the motion's scale");
+            worst = worst.max(dp).max(dl);
+            assert_eq!(
+                r.joint_rates.as_slice(),
+                qdot.as_slice(),
+                "the held rates are the command, bit for bit"
+            );
+            for _ in 0..20 {
+                p.advance(sc.control.period).unwrap();
+            }
+        }
+        assert!(
+            worst < 1e-13,
+            "{integrator}: momentum across a rate step {worst:.3e} of its scale"
+        );
+    }
+}
+
+/// The spatial test system with overrides.
+fn spatial_with(set: &[&str]) -> Scenario {
+    let set: Vec<String> = set.iter().map(|s| s.to_string()).collect();
+    Scenario::from_toml(SPATIAL_TOML, std::path::Path::new("<spatial>"), &set)
+        .expect("spatial test scenario loads")
+}
+
+/// The paper's R-O-R with no delays (the issue's measurement), replayed open loop into MuJoCo
+/// with `integrator` at `substeps` per 10 ms sample.
+fn ror_replay(integrator: &str) -> Scenario {
+    preset(
+        "ror",
+        &[
+            "controller.computation_delay=0",
+            "controller.communication_delay=0",
+            &format!("mujoco.integrator=\"{integrator}\""),
+        ],
+    )
+}
+
+/// The replay at 1 ms against the issue's table (MuJoCo 3.17 with the joint-only impulse and
+/// zero-joint-acceleration forces): Euler 1.28e-4 deg / 3.40e-7 m, within 1 % (the table's
+/// own three digits); the plant's RK4 at most 1e-9 m and 5e-7 deg (the issue's targets). The
+/// figures are the final divergence from the analytic reference; its own error (< 1e-12 m
+/// at its shipped substeps) is far below both.
+#[test]
+fn replay_at_one_millisecond_meets_the_issue_table() {
+    for (integrator, deg, m) in [("euler", 1.28e-4, 3.40e-7), ("rk4", 5e-7, 1e-9)] {
+        let sc = ror_replay(integrator);
+        let runs = convergence_runs(&sc, &MUJOCO, &[10]).unwrap();
+        let study = convergence(&sc, &runs, AGREEMENT_TARGET);
+        let l = &study.levels[0];
+        println!(
+            "{integrator} at 1 ms: final {:.4e} deg / {:.4e} m, max {:.4e} deg / {:.4e} m",
+            l.final_attitude_deg, l.final_position, l.max_attitude_deg, l.max_position
+        );
+        if integrator == "euler" {
+            let (ea, ep) = (
+                (l.final_attitude_deg / deg - 1.0).abs(),
+                (l.final_position / m - 1.0).abs(),
+            );
+            assert!(
+                ea <= 0.01 && ep <= 0.01,
+                "euler at 1 ms: {:.4e} deg ({ea:.2e} off), {:.4e} m ({ep:.2e} off) against \
+                 the table's {deg:e} deg, {m:e} m",
+                l.final_attitude_deg,
+                l.final_position
+            );
+        } else {
+            assert!(
+                l.final_attitude_deg <= deg && l.final_position <= m,
+                "rk4 at 1 ms: {:.3e} deg, {:.3e} m",
+                l.final_attitude_deg,
+                l.final_position
+            );
+        }
+    }
+}
+
+/// The order of the replay's divergence over a ladder of steps (10 ms samples of 10 to 80
+/// MuJoCo Euler steps): first order to two digits, the issue's 1.00 +- 0.02 (the pairwise
+/// orders measured are 1.00002, 1.00001, 1.000005: the curvature term of a first-order step
+/// with no second-order part left to bend the fit).
+#[test]
+fn euler_is_first_order_on_the_replay() {
+    let ladder = [10, 20, 40, 80];
+    let sc = ror_replay("euler");
+    let runs = convergence_runs(&sc, &MUJOCO, &ladder).unwrap();
+    let study = convergence(&sc, &runs, AGREEMENT_TARGET);
+    let o = &study.orders;
+    println!(
+        "euler {ladder:?}: orders final {:.4} / {:.4} (attitude / position), integrator \
+         {:.4}; pairwise {:?}",
+        o.final_attitude, o.final_position, o.integrator_attitude, study.pairwise_orders,
+    );
+    for (what, got) in [
+        ("final attitude", o.final_attitude),
+        ("final position", o.final_position),
+    ] {
+        assert!(
+            (got - 1.0).abs() <= 0.02,
+            "euler {what}: fitted order {got:.4} is not 1 +- 0.02"
+        );
+    }
+}
