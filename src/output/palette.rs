@@ -44,23 +44,39 @@ impl Rgb {
     }
 }
 
+/// Each plant's colour, keyed by its kind (the kind statics themselves, compared by identity,
+/// not by name): Paul Tol's "vibrant" colours. They stay apart for the common colour-vision
+/// deficiencies, and the first three share one lightness (57%), so that a viewer which darkens
+/// a series (Foxglove 1.48 draws plot points 30% darker) still shows the hue. A plant added to
+/// the registry gets its row here; one that has none is drawn in [`UNKNOWN`].
+static COLORS: &[(&PlantKind, Rgb)] = &[
+    // Tol "vibrant" cyan.
+    (
+        &crate::plant::analytic::ANALYTIC,
+        Rgb::bytes(0x33, 0xbb, 0xee),
+    ),
+    // Tol "vibrant" orange.
+    (
+        &crate::plant::rapier::MULTIBODY,
+        Rgb::bytes(0xee, 0x77, 0x33),
+    ),
+    // Tol "vibrant" magenta.
+    (&crate::plant::rapier::IMPULSE, Rgb::bytes(0xee, 0x33, 0x77)),
+    // Tol "vibrant" teal.
+    #[cfg(feature = "mujoco")]
+    (&crate::plant::mujoco::MUJOCO, Rgb::bytes(0x00, 0x99, 0x88)),
+];
+
+/// The colour of a plant [`COLORS`] has no row for: Tol's grey.
+pub const UNKNOWN: Rgb = Rgb::bytes(0xbb, 0xbb, 0xbb);
+
 /// A plant's colour wherever it is drawn: the 3-D scene, the SVG plots and the series of
-/// `validation/foxglove-layout.json`. Paul Tol's "vibrant" colours: they stay apart for the
-/// common colour-vision deficiencies, and the first three share one lightness (57%), so that
-/// a viewer which darkens a series (Foxglove 1.48 draws plot points 30% darker) still shows
-/// the hue. A plant this palette does not know is drawn in Tol's grey.
+/// `validation/foxglove-layout.json` (its row of [`COLORS`]).
 pub fn color(kind: &PlantKind) -> Rgb {
-    match kind.name {
-        // Tol "vibrant" cyan.
-        "analytic" => Rgb::bytes(0x33, 0xbb, 0xee),
-        // Tol "vibrant" orange.
-        "multibody" => Rgb::bytes(0xee, 0x77, 0x33),
-        // Tol "vibrant" magenta.
-        "impulse" => Rgb::bytes(0xee, 0x33, 0x77),
-        // Tol "vibrant" teal.
-        "mujoco" => Rgb::bytes(0x00, 0x99, 0x88),
-        _ => Rgb::bytes(0xbb, 0xbb, 0xbb),
-    }
+    COLORS
+        .iter()
+        .find(|(k, _)| std::ptr::eq(*k, kind))
+        .map_or(UNKNOWN, |(_, c)| *c)
 }
 
 /// A colour with opacity, components in \[0, 1\].
@@ -107,4 +123,29 @@ pub fn scene_fill(kind: &PlantKind) -> Rgba {
 /// `#rrggbb` of a colour (the layout's and the SVGs' form).
 pub fn hex(c: Rgb) -> String {
     c.hex()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::plant::registry::PLANTS;
+
+    /// Every plant of the registry has its own row, and no two plants share a colour (the
+    /// plots and the scene tell the plants apart by colour alone).
+    #[test]
+    fn every_registered_plant_has_its_own_colour() {
+        let colours: Vec<Rgb> = PLANTS.iter().map(|k| color(k)).collect();
+        for (k, c) in PLANTS.iter().zip(&colours) {
+            assert_ne!(*c, UNKNOWN, "{}: no row in COLORS", k.name);
+        }
+        for i in 0..colours.len() {
+            for j in 0..i {
+                assert_ne!(
+                    colours[i], colours[j],
+                    "{} and {}",
+                    PLANTS[i].name, PLANTS[j].name
+                );
+            }
+        }
+    }
 }
