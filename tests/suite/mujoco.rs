@@ -196,3 +196,57 @@ fn euler_is_first_order_on_the_replay() {
         );
     }
 }
+
+/// The plant's RK4 (kinematic drive: MuJoCo's `M` and bias forces at each stage, the joint
+/// rates held exactly through the step) is fourth order on a 3-D motion. The shipped replays
+/// cannot show it: their joints turn so slowly (0.12 rad/s, 10 ms samples) that one RK4 step
+/// per sample already ends at round-off (3e-12 deg on R-O-R). So here the `spatial` system
+/// turns every joint at about 1 rad/s for 0.4 s from its initial pose, in 4, 8, 16 and 32
+/// steps, against the same motion in 2048 steps (its own error (32 / 2048)^4 = 6e-8 of the
+/// finest level's). The fitted slope of log error over log step is 4 +- 0.05 (the band
+/// for RK4's stated order); the levels' errors (1e-6 .. 2e-10 rad) sit far above round-off, so
+/// noise does not bend the fit. Coarser steps are not yet asymptotic (1 to 2 steps: 4.17).
+#[test]
+fn rk4_kinematic_drive_is_fourth_order_in_3d() {
+    let sc = spatial_with(&["mujoco.integrator=\"rk4\""]);
+    let sys = &sc.system;
+    let u = DVector::from_fn(sys.dof(), |j, _| if j % 2 == 0 { 1.0 } else { -0.8 });
+    let end = |n: usize| {
+        let mut s = sc.plants.mujoco;
+        s.substeps = n;
+        let mut p = MujocoPlant::new(sys, &sc.initial, &s).unwrap();
+        p.apply(&u).unwrap();
+        p.advance(0.4).unwrap();
+        p.state()
+    };
+    let exact = end(2048);
+    let mut points = Vec::new();
+    for n in [4usize, 8, 16, 32] {
+        let s = end(n);
+        let attitude = s.root.rotation.angle_to(&exact.root.rotation);
+        let position = (s.root.translation.vector - exact.root.translation.vector).norm();
+        println!(
+            "rk4 {n} steps of {:.3} s: {attitude:.3e} rad, {position:.3e} m",
+            0.4 / n as f64
+        );
+        points.push(((0.4 / n as f64).ln(), attitude.ln(), position.ln()));
+    }
+    let slope = |y: fn(&(f64, f64, f64)) -> f64| {
+        let k = points.len() as f64;
+        let (mx, my) = (
+            points.iter().map(|p| p.0).sum::<f64>() / k,
+            points.iter().map(y).sum::<f64>() / k,
+        );
+        let sxy: f64 = points.iter().map(|p| (p.0 - mx) * (y(p) - my)).sum();
+        let sxx: f64 = points.iter().map(|p| (p.0 - mx).powi(2)).sum();
+        sxy / sxx
+    };
+    let (oa, op) = (slope(|p| p.1), slope(|p| p.2));
+    println!("rk4 fitted orders: attitude {oa:.4}, position {op:.4}");
+    for (what, o) in [("attitude", oa), ("position", op)] {
+        assert!(
+            (o - 4.0).abs() <= 0.05,
+            "rk4 {what}: fitted order {o:.4}, not 4 +- 0.05"
+        );
+    }
+}
