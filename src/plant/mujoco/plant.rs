@@ -60,6 +60,13 @@ pub struct MujocoPlant {
     time: f64,
 }
 
+/// The free joint's acceleration with the joint rates held, and the `M` and `c` it came from.
+type RootAcceleration = (Vector6<f64>, DMatrix<f64>, DVector<f64>);
+
+/// A stage's rates: the centre of mass's velocity, the world angular velocity and the free
+/// joint's acceleration.
+type StageRates = (Vector3<f64>, Vector3<f64>, Vector6<f64>);
+
 /// Builds the MuJoCo model and its data at `timestep`.
 fn compile(
     sys: &System,
@@ -216,9 +223,7 @@ impl MujocoPlant {
 
     /// The free joint's acceleration with the joint rates held: `a_r = -M_rr^-1 c_r` (needs a
     /// current [`Self::refresh`]), and `M` and `c`.
-    fn root_acceleration(
-        &mut self,
-    ) -> Result<(Vector6<f64>, DMatrix<f64>, DVector<f64>), PlantError> {
+    fn root_acceleration(&mut self) -> Result<RootAcceleration, PlantError> {
         let (m, c) = self.mass_and_bias();
         let cr: Vector6<f64> = c.fixed_rows::<6>(0).into_owned();
         let a = self.root_block(&m)?.solve(&-cr);
@@ -251,7 +256,7 @@ impl MujocoPlant {
         r: &UnitQuaternion<f64>,
         q: &DVector<f64>,
         v: &Vector6<f64>,
-    ) -> Result<(Vector3<f64>, Vector3<f64>, Vector6<f64>), PlantError> {
+    ) -> Result<StageRates, PlantError> {
         let rq = r.quaternion();
         let (qa, da, u) = (self.qpos_adr.clone(), self.dof_adr.clone(), self.u.clone());
         let qpos = self.data.qpos_mut();
