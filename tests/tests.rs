@@ -85,3 +85,9 @@ mod physics;
 /// misleading messages, what a model may cost, interrupts.
 #[path = "suite/hostile_inputs.rs"]
 mod hostile_inputs;
+
+/// The MuJoCo plant (cargo feature `mujoco`): its mass-matrix J*, momentum across a rate step,
+/// the replay at 1 ms and the integrators' orders.
+#[cfg(feature = "mujoco")]
+#[path = "suite/mujoco.rs"]
+mod mujoco;
