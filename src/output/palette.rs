@@ -67,11 +67,11 @@ static COLORS: &[(&PlantKind, Rgb)] = &[
     (&crate::plant::mujoco::MUJOCO, Rgb::bytes(0x00, 0x99, 0x88)),
 ];
 
-/// The colour of a plant [`COLORS`] has no row for: Tol's grey.
+/// The colour of a plant `COLORS` has no row for: Tol's grey.
 pub const UNKNOWN: Rgb = Rgb::bytes(0xbb, 0xbb, 0xbb);
 
 /// A plant's colour wherever it is drawn: the 3-D scene, the SVG plots and the series of
-/// `validation/foxglove-layout.json` (its row of [`COLORS`]).
+/// `validation/foxglove-layout.json` (its row of `COLORS`).
 pub fn color(kind: &PlantKind) -> Rgb {
     COLORS
         .iter()

@@ -1,7 +1,7 @@
 //! The MuJoCo 3.17 model of a [`System`](crate::model::System) (through `mujoco-rs`, cargo
 //! feature `mujoco`): the object on a free joint, the robots hinge and slide joints, built from
-//! the `System` alone as MJCF in memory ([`mjcf`]), stepped by MuJoCo's integrators or, for RK4
-//! with the kinematic drive, by the plant's own RK4 over MuJoCo's dynamics ([`plant`]). MuJoCo's
+//! the `System` alone as MJCF in memory (`mjcf`), stepped by MuJoCo's integrators or, for RK4
+//! with the kinematic drive, by the plant's own RK4 over MuJoCo's dynamics (`plant`). MuJoCo's
 //! types stay in this folder. The settings ([`MujocoSettings`]) are plain data and exist in
 //! every build, so a scenario's `[mujoco]` table reads the same with or without the feature.
 
