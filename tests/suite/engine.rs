@@ -428,39 +428,23 @@ fn error_budget_of_the_motor_drive_is_mostly_the_drive_and_adds_up() {
 /// the Cholesky solve and the sums over seven bodies.
 #[test]
 fn kinematic_drive_keeps_momentum_across_a_rate_step() {
-    use freefloat::algorithms::momentum::momentum_scale;
     let sc = preset("ror", &["engine.drive=\"kinematic\""]);
     let sys = &sc.system;
     let mut mb = MultibodyPlant::new(sys, &sc.initial, &sc.plants.engine).unwrap();
-    let scale = |mb: &MultibodyPlant| {
-        let kin = Kinematics::of(sys, &mb.readings().state);
-        momentum_scale(sys, &kin, &mb.body_twists())
-    };
     let steps = [
         DVector::from_fn(sys.dof(), |j, _| 0.05 * (j as f64 + 1.0).sin()),
         DVector::from_fn(sys.dof(), |j, _| -0.08 * (j as f64 + 0.5).cos()),
         DVector::zeros(sys.dof()),
     ];
-    let mut worst: f64 = 0.0;
-    for (i, qdot) in steps.iter().enumerate() {
-        let (before, s0) = (mb.readings().momentum, scale(&mb));
-        mb.apply(qdot).unwrap();
-        let (r, s1) = (mb.readings(), scale(&mb));
-        // The change of the momentum (about the origin, the configuration is the same on both
-        // sides) against the larger of the two motions' scales.
-        let dp = (r.momentum.linear - before.linear).norm() / s0.0.max(s1.0);
-        let dl = (r.momentum.angular - before.angular).norm() / s0.1.max(s1.1);
-        println!("step {i}: |dP| {dp:.2e}, |dL| {dl:.2e} of the motion's scale across the change");
-        worst = worst.max(dp).max(dl);
-        assert_eq!(
-            r.joint_rates.as_slice(),
-            qdot.as_slice(),
-            "the held rates are the command, bit for bit"
-        );
-        for _ in 0..20 {
-            mb.advance(sc.control.period).unwrap();
-        }
-    }
+    let worst = crate::support::worst_momentum_jump(
+        sys,
+        &mut mb,
+        MultibodyPlant::body_twists,
+        &steps,
+        20,
+        sc.control.period,
+        "ror",
+    );
     assert!(
         worst < 1e-13,
         "momentum across a rate step {worst:.3e} of its scale"

@@ -11,7 +11,6 @@
 use crate::support::{preset, SPATIAL_TOML};
 use freefloat::algorithms::gjm::{object_map, GjmWorkspace};
 use freefloat::algorithms::kinematics::Kinematics;
-use freefloat::algorithms::momentum::momentum_scale;
 use freefloat::analysis::convergence::{convergence, AGREEMENT_TARGET};
 use freefloat::plant::mujoco::{MujocoPlant, MUJOCO};
 use freefloat::plant::Plant;
@@ -77,33 +76,20 @@ fn kinematic_drive_keeps_momentum_across_a_rate_step_in_3d() {
         let sc = spatial_with(&[&format!("mujoco.integrator=\"{integrator}\"")]);
         let sys = &sc.system;
         let mut p = MujocoPlant::new(sys, &sc.initial, &sc.plants.mujoco).unwrap();
-        let scale = |p: &MujocoPlant| {
-            let kin = Kinematics::of(sys, &p.readings().state);
-            momentum_scale(sys, &kin, &p.body_twists())
-        };
         let steps = [
             DVector::from_fn(sys.dof(), |j, _| 0.05 * (j as f64 + 1.0).sin()),
             DVector::from_fn(sys.dof(), |j, _| -0.08 * (j as f64 + 0.5).cos()),
             DVector::zeros(sys.dof()),
         ];
-        let mut worst: f64 = 0.0;
-        for (i, qdot) in steps.iter().enumerate() {
-            let (before, s0) = (p.readings().momentum, scale(&p));
-            p.apply(qdot).unwrap();
-            let (r, s1) = (p.readings(), scale(&p));
-            let dp = (r.momentum.linear - before.linear).norm() / s0.0.max(s1.0);
-            let dl = (r.momentum.angular - before.angular).norm() / s0.1.max(s1.1);
-            println!("{integrator} step {i}: |dP| {dp:.2e}, |dL| {dl:.2e} of the motion's scale");
-            worst = worst.max(dp).max(dl);
-            assert_eq!(
-                r.joint_rates.as_slice(),
-                qdot.as_slice(),
-                "the held rates are the command, bit for bit"
-            );
-            for _ in 0..20 {
-                p.advance(sc.control.period).unwrap();
-            }
-        }
+        let worst = crate::support::worst_momentum_jump(
+            sys,
+            &mut p,
+            MujocoPlant::body_twists,
+            &steps,
+            20,
+            sc.control.period,
+            integrator,
+        );
         assert!(
             worst < 1e-13,
             "{integrator}: momentum across a rate step {worst:.3e} of its scale"

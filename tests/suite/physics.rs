@@ -12,7 +12,6 @@ use freefloat::analysis::plant::series;
 use freefloat::control::{ControlConfig, ControlOutput, Controller, NullSpace};
 use freefloat::model::System;
 use freefloat::plant::rapier::MultibodyPlant;
-use freefloat::plant::Plant;
 use freefloat::run::harness::run_reference;
 use freefloat::scenario::{self, Scenario};
 use freefloat::state::{State, Twist};
@@ -311,7 +310,6 @@ fn angular_momentum_about_the_centre_of_mass_is_zero_for_a_translation() {
 /// whose masses span 5 to 2000 kg.
 #[test]
 fn the_kinematic_drive_keeps_momentum_across_a_rate_step_in_3d() {
-    use freefloat::algorithms::momentum::momentum_scale;
     let mut worst: f64 = 0.0;
     for (seed, chains) in [(11u64, vec![3, 4]), (12, vec![2, 3, 4]), (13, vec![5, 2])] {
         let mut rng = Rng::new(seed);
@@ -319,27 +317,20 @@ fn the_kinematic_drive_keeps_momentum_across_a_rate_step_in_3d() {
         let sc = Scenario::from_toml(&text, "<random>".as_ref(), &[]).expect("random system");
         let sys = &sc.system;
         let mut mb = MultibodyPlant::new(sys, &sc.initial, &sc.plants.engine).unwrap();
-        let scale = |mb: &MultibodyPlant| {
-            let kin = Kinematics::of(sys, &mb.readings().state);
-            momentum_scale(sys, &kin, &mb.body_twists())
-        };
         let steps = [
             rng.dvector(sys.dof(), 0.1),
             rng.dvector(sys.dof(), 0.1),
             DVector::zeros(sys.dof()),
         ];
-        for qdot in &steps {
-            let (before, s0) = (mb.readings().momentum, scale(&mb));
-            mb.apply(qdot).unwrap();
-            let (after, s1) = (mb.readings().momentum, scale(&mb));
-            let dp = (after.linear - before.linear).norm() / s0.0.max(s1.0);
-            let dl = (after.angular - before.angular).norm() / s0.1.max(s1.1);
-            println!("seed {seed}: |dP| {dp:.2e}, |dL| {dl:.2e} of the motion's scale");
-            worst = worst.max(dp).max(dl);
-            for _ in 0..10 {
-                mb.advance(sc.control.period).unwrap();
-            }
-        }
+        worst = worst.max(crate::support::worst_momentum_jump(
+            sys,
+            &mut mb,
+            MultibodyPlant::body_twists,
+            &steps,
+            10,
+            sc.control.period,
+            &format!("seed {seed}"),
+        ));
     }
     assert!(
         worst < 1e-12,

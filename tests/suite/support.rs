@@ -295,3 +295,46 @@ pub fn random_scenario_toml(rng: &mut Rng, chains: &[usize]) -> String {
     s += "\n[task]\nplanar = false\n";
     s
 }
+
+/// The largest change of the total momentum across the rate steps `steps` of `plant` (its
+/// kinematic drive), each relative to the larger of the motion's scales before and after the
+/// step, linear and angular apart (the configuration is the same on both sides, so the
+/// momentum about the origin compares directly). The momentum and its scale are the model's
+/// sums over the engine's body twists (`body_twists`). After each step the held rates must be
+/// the command bit for bit, and the plant then advances `samples` samples of `period` s.
+/// Prints each step's figures under `label`.
+pub fn worst_momentum_jump<P: freefloat::plant::Plant>(
+    sys: &freefloat::model::System,
+    plant: &mut P,
+    body_twists: impl Fn(&P) -> Vec<freefloat::state::Twist>,
+    steps: &[DVector<f64>],
+    samples: usize,
+    period: f64,
+    label: &str,
+) -> f64 {
+    use freefloat::algorithms::kinematics::Kinematics;
+    use freefloat::algorithms::momentum::momentum_scale;
+    let scale = |p: &P| {
+        let kin = Kinematics::of(sys, &p.readings().state);
+        momentum_scale(sys, &kin, &body_twists(p))
+    };
+    let mut worst: f64 = 0.0;
+    for (i, qdot) in steps.iter().enumerate() {
+        let (before, s0) = (plant.readings().momentum, scale(plant));
+        plant.apply(qdot).unwrap();
+        let (r, s1) = (plant.readings(), scale(plant));
+        let dp = (r.momentum.linear - before.linear).norm() / s0.0.max(s1.0);
+        let dl = (r.momentum.angular - before.angular).norm() / s0.1.max(s1.1);
+        println!("{label} step {i}: |dP| {dp:.2e}, |dL| {dl:.2e} of the motion's scale");
+        worst = worst.max(dp).max(dl);
+        assert_eq!(
+            r.joint_rates.as_slice(),
+            qdot.as_slice(),
+            "the held rates are the command, bit for bit"
+        );
+        for _ in 0..samples {
+            plant.advance(period).unwrap();
+        }
+    }
+    worst
+}
