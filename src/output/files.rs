@@ -608,12 +608,13 @@ impl Default for OutputSet {
 
 impl Drop for OutputSet {
     /// A set dropped before [`OutputSet::commit`] removes every staged file, and the folders
-    /// it made when they are empty.
+    /// it made when they are empty. It holds [`LIVE`]'s lock while it does, and leaves the
+    /// registry only when done: a forced exit after an interrupt ([`abandon_live_sets`]) waits
+    /// for it, rather than finding the set gone and ending the process half-way through the
+    /// removal (which left staging folders behind under load).
     fn drop(&mut self) {
         if !self.committed {
-            LIVE.lock()
-                .unwrap_or_else(|p| p.into_inner())
-                .retain(|e| e.0 != self.key);
+            let mut live = LIVE.lock().unwrap_or_else(|p| p.into_inner());
             for s in &self.stages {
                 let _ = std::fs::remove_dir_all(&s.tmp);
             }
@@ -621,6 +622,7 @@ impl Drop for OutputSet {
             for d in self.made.iter().rev() {
                 let _ = std::fs::remove_dir(d);
             }
+            live.retain(|e| e.0 != self.key);
         }
     }
 }
