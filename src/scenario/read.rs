@@ -34,15 +34,8 @@ pub const MESH_MAX_BYTES: u64 = 32 << 20;
 /// Most mesh bytes one scenario embeds, every visual counting its file's size (each visual's
 /// entry in the log carries the bytes) \[bytes\]: a whole detailed robot is 10 to 50 MB of
 /// meshes; past 128 MiB the next mesh is left out, with a warning naming the sizes. (Each
-/// plant's scene carries the meshes once, so a log holds at most this times the number of
-/// plants.)
+/// log carries them once, on the reference's scene.)
 pub const MESHES_MAX_BYTES: u64 = 128 << 20;
-
-/// Largest log `inspect` reads \[bytes\]: the longest run freefloat accepts (500 000 samples)
-/// logs about 0.8 MB per 1 000 samples and plant (2.4 MB for `ror`'s 1 501 samples and two
-/// plants), so about 1.6 GB with four plants; 4 GiB leaves room for meshes, and refuses
-/// anything larger before a byte of it is read.
-pub const LOG_MAX_BYTES: u64 = 4 << 30;
 
 /// Why a file could not be read within its bounds.
 #[derive(Debug, thiserror::Error)]

@@ -379,10 +379,69 @@ fn item8_devices_and_fifos_are_refused_not_read() {
 /// Issue 18, item 8: a file larger than its kind may be is refused from its size before a byte
 /// of it is read (sparse files: no disk is used), and `inspect` of a 3 GiB file that is not a
 /// log reads its first bytes only (it read the whole file before looking at its header).
+/// A log of any size is read in bounded memory (issue 18 item 8, "stream logs"; issue 21
+/// item 1): a well-formed 5 GiB log (sparse: no disk is used) whose 5 GiB attachment stores no
+/// CRC is inspected with its records read one at a time and the attachment's bytes never
+/// read, so the peak memory is the binary's own (it read the whole file, and refused one of
+/// more than 4 GiB).
+#[cfg(unix)]
+#[test]
+fn item8_a_log_of_any_size_is_streamed() {
+    use std::io::{Seek, SeekFrom, Write};
+    let dir = scratch("stream");
+    let record = |opcode: u8, body: &[u8]| {
+        let mut r = vec![opcode];
+        r.extend((body.len() as u64).to_le_bytes());
+        r.extend(body);
+        r
+    };
+    let string = |s: &str| {
+        let mut b = (s.len() as u32).to_le_bytes().to_vec();
+        b.extend(s.as_bytes());
+        b
+    };
+    let n: u64 = 5 << 30;
+    let mut head = mcap::MAGIC.to_vec();
+    head.extend(record(0x01, &[string(""), string("hand")].concat())); // header
+    let mut att = Vec::new();
+    att.extend(0u64.to_le_bytes()); // log_time
+    att.extend(0u64.to_le_bytes()); // create_time
+    att.extend(string("big.bin"));
+    att.extend(string("application/octet-stream"));
+    att.extend(n.to_le_bytes()); // data_size
+    let body_len = att.len() as u64 + n + 4; // the data (zeros), then a CRC of 0: not stored
+    head.push(0x09); // attachment
+    head.extend(body_len.to_le_bytes());
+    head.extend(&att);
+    let data_end = head.len() as u64 + n + 4;
+    let mut tail = record(0x0F, &0u32.to_le_bytes()); // data end, no CRC
+    tail.extend(record(0x02, &[0u8; 20])); // footer: no summary, no CRC
+    tail.extend(mcap::MAGIC);
+    let path = dir.join("huge.mcap");
+    let mut f = std::fs::File::create(&path).unwrap();
+    f.write_all(&head).unwrap();
+    f.seek(SeekFrom::Start(data_end)).unwrap();
+    f.write_all(&tail).unwrap();
+    drop(f);
+    let ran = guarded(&["inspect", path.to_str().unwrap()], 60);
+    assert_eq!(ran.code, Some(0), "{ran:?}");
+    assert!(
+        ran.stdout.contains("big.bin") && ran.stdout.contains(&n.to_string()),
+        "{}",
+        ran.stdout
+    );
+    assert!(
+        ran.max_rss_kib < REFUSED_RSS_KIB,
+        "inspect of a 5 GiB log: peak {} KiB, bound {REFUSED_RSS_KIB} KiB",
+        ran.max_rss_kib
+    );
+    std::fs::remove_dir_all(&dir).ok();
+}
+
 #[cfg(unix)]
 #[test]
 fn item8_oversize_files_are_refused_from_their_size() {
-    use freefloat::scenario::read::{LOG_MAX_BYTES, SCENARIO_MAX_BYTES, URDF_MAX_BYTES};
+    use freefloat::scenario::read::{SCENARIO_MAX_BYTES, URDF_MAX_BYTES};
     let dir = scratch("oversize");
     let sparse = |name: &str, head: &[u8], len: u64| {
         let path = dir.join(name);
@@ -409,10 +468,12 @@ fn item8_oversize_files_are_refused_from_their_size() {
         &guarded(&["jacobian", sc.to_str().unwrap()], 60),
         &format!("more than the {URDF_MAX_BYTES} bytes a URDF file may have"),
     );
-    let log = sparse("big.mcap", mcap::MAGIC, LOG_MAX_BYTES + 1);
+    // A log may have any size (it is streamed), so 4 GiB + 1 of zeros after the magic is
+    // refused at its first record, the only one read.
+    let log = sparse("big.mcap", mcap::MAGIC, (4 << 30) + 1);
     assert_refused(
         &guarded(&["inspect", log.to_str().unwrap()], 60),
-        &format!("more than the {LOG_MAX_BYTES} bytes a log file may have"),
+        "the first record of a file must be a header",
     );
     let zeros = sparse("zeros.mcap", b"", 3 << 30);
     let ran = guarded(&["inspect", zeros.to_str().unwrap()], 60);

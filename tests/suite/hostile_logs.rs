@@ -24,8 +24,7 @@
 use crate::support::{self, preset, Rng};
 use freefloat::analysis::analyze_job;
 use freefloat::output::mcap::scan::{
-    self, crc::crc32, decompression_budget, Damage, ScanStats, DECOMPRESSION_FLOOR,
-    MAX_CHUNK_UNCOMPRESSED,
+    self, decompression_budget, Damage, ScanStats, DECOMPRESSION_FLOOR, MAX_CHUNK_UNCOMPRESSED,
 };
 use freefloat::output::mcap::{self as log, LogError, Truncation};
 use freefloat::output::report::Report;
@@ -228,10 +227,10 @@ fn refresh_crcs(b: &mut [u8]) {
     let Some(d) = recs.iter().find(|r| r.op == 0x0F) else {
         return;
     };
-    let crc = crc32(&b[..d.start]);
+    let crc = crc32fast::hash(&b[..d.start]);
     b[d.body()..d.body() + 4].copy_from_slice(&crc.to_le_bytes());
     if let Some(f) = recs.iter().find(|r| r.op == 0x02) {
-        let crc = crc32(&b[d.end()..f.body() + 16]);
+        let crc = crc32fast::hash(&b[d.end()..f.body() + 16]);
         b[f.body() + 16..f.body() + 20].copy_from_slice(&crc.to_le_bytes());
     }
 }
@@ -683,7 +682,7 @@ fn zstd_bombs_in_many_chunks_stop_at_the_file_budget() {
     let n = MAX_CHUNK_UNCOMPRESSED as usize;
     let message = message_record(1, 7, n - 9 - 22);
     assert_eq!(message.len(), n);
-    let crc = crc32(&message);
+    let crc = crc32fast::hash(&message);
     let frame = zstd_frame(&[Block::Raw(&message[..31]), Block::Rle(0, n - 31)]);
     let mut records = vec![channel_record(1, "/x")];
     for _ in 0..10 {
@@ -981,7 +980,7 @@ fn mutate(base: &Base, kind: usize, a: u64, b: u64, c: u64, junk: &[u8]) -> (Vec
             let n = 1 + (a % 6) as usize;
             let size = [4096usize, 64 << 10, 1 << 20][(b % 3) as usize];
             let message = message_record(1, 3, size - 31);
-            let crc = crc32(&message);
+            let crc = crc32fast::hash(&message);
             let frame = zstd_frame(&[Block::Raw(&message[..31]), Block::Rle(0, size - 31)]);
             let mut records = vec![channel_record(1, STATE)];
             for _ in 0..n {
@@ -1220,4 +1219,56 @@ fn long_every_single_bit_flip_is_refused() {
     for (f, n) in &tally.errors {
         println!("  {n:>8}  {f}");
     }
+}
+
+/// An attachment larger than a scan keeps (16 MiB) is streamed through its CRC, from a file:
+/// the intact log reads with the attachment described at its size, and one byte flipped in
+/// the middle of its data (past the first piece the scan reads) is a CRC error naming it, so
+/// the streamed CRC covers every byte, not only the first piece.
+#[test]
+fn a_large_attachment_is_streamed_through_its_crc() {
+    use freefloat::output::mcap::scan::MAX_KEPT_ATTACHMENT;
+    let n = MAX_KEPT_ATTACHMENT as usize + (4 << 20);
+    let mut rng = Rng::new(18);
+    let data: Vec<u8> = (0..n).map(|_| (rng.uniform() * 256.0) as u8).collect();
+    let mut w = mcap::WriteOptions::new()
+        .compression(Some(mcap::Compression::Zstd))
+        .profile("")
+        .create(std::io::Cursor::new(Vec::new()))
+        .unwrap();
+    for m in mcap::MessageStream::new(&short().bytes).unwrap() {
+        w.write(&m.unwrap()).unwrap();
+    }
+    w.attach(&mcap::Attachment {
+        log_time: 0,
+        create_time: 0,
+        name: "big.bin".into(),
+        media_type: "application/octet-stream".into(),
+        data: std::borrow::Cow::Borrowed(&data),
+    })
+    .unwrap();
+    w.finish().unwrap();
+    let mut bytes = w.into_inner().into_inner();
+    let dir = scratch("large_attachment");
+    let path = dir.join("att.mcap");
+    std::fs::write(&path, &bytes).unwrap();
+    let ins = log::inspect(&path).expect("the intact log reads");
+    let att = ins
+        .attachments
+        .iter()
+        .find(|a| a.name == "big.bin")
+        .unwrap();
+    assert_eq!(att.size, n as u64);
+
+    let at = bytes
+        .windows(64)
+        .position(|w| w == &data[n / 2..n / 2 + 64])
+        .expect("the attachment's data are stored as they are");
+    bytes[at] ^= 0x10;
+    std::fs::write(&path, &bytes).unwrap();
+    match damage(log::inspect(&path)) {
+        Damage::Crc { what, .. } => assert!(what.contains("attachment 'big.bin'"), "{what}"),
+        other => panic!("expected the attachment's CRC error, got {other}"),
+    }
+    std::fs::remove_dir_all(&dir).ok();
 }

@@ -1461,6 +1461,112 @@ fn jacobian_columns_and_angles_follow_the_urdf_order() {
     assert_ne!(a["matrix"], v["matrix"]);
 }
 
+/// Logs of any size read back (issue 21 item 1): a URDF arm with 52 MB of meshes (four
+/// incompressible 13 MB STL files, one per link and one more on the grasp link), run with the
+/// analytic plant and both rapier plants, gives a log that the program's own `inspect` and CSV
+/// export read back whole. Each mesh is a message of its own (one 13 MB message per chunk at
+/// most: the log was one 156 MB chunk, refused as damaged) and is stored once per log, on the
+/// reference's scene (it was stored once per plant): the file is the meshes' size plus under
+/// 1 MB, and the meshes' bytes come back exact.
+#[test]
+fn a_log_with_50_mb_of_meshes_stores_them_once_and_reads_back() {
+    use foxglove::messages::SceneUpdate;
+    use freefloat::output::mcap::{self as log, write_job_log};
+    use prost::Message as _;
+    let dir = scratch("big_meshes");
+    std::fs::create_dir_all(dir.join("meshes")).unwrap();
+    // Four binary STL files of 260 000 random triangles each (random, so zstd cannot shrink
+    // them: the log's size is what it stores).
+    let mut rng = Rng::new(21);
+    let triangles = 260_000u32;
+    let mut meshes = Vec::new();
+    for k in 0..4 {
+        let mut stl = vec![k as u8; 80];
+        stl.extend(triangles.to_le_bytes());
+        stl.extend((0..50 * triangles as usize).map(|_| (rng.uniform() * 256.0) as u8));
+        std::fs::write(dir.join(format!("meshes/m{k}.stl")), &stl).unwrap();
+        meshes.push(stl);
+    }
+    let mesh_bytes: usize = meshes.iter().map(Vec::len).sum();
+    assert!(mesh_bytes > 50_000_000);
+    let visual = |k: usize| {
+        format!(r#"<visual><geometry><mesh filename="meshes/m{k}.stl"/></geometry></visual>"#)
+    };
+    let mut parts = chain();
+    for (i, name) in ["a", "b", "c"].iter().enumerate() {
+        let extra = if i == 2 { visual(3) } else { String::new() };
+        parts[i] = link(name).replace("</link>", &format!("{}{extra}</link>", visual(i)));
+    }
+    let path = urdf_scenario(&dir, &robot(&parts), "");
+    // Damped: the two-joint chain cannot track all six task directions.
+    let set: Vec<String> = [
+        "task.duration=0.05",
+        "task.hold=0.0",
+        "controller.damping=0.01",
+    ]
+    .iter()
+    .map(|s| s.to_string())
+    .collect();
+    let sc = Scenario::from_file(&path, &set).unwrap();
+    assert!(sc.warnings.is_empty(), "{:?}", sc.warnings);
+    let engines = [
+        &freefloat::plant::rapier::MULTIBODY,
+        &freefloat::plant::rapier::IMPULSE,
+    ];
+    let job = run_job(&sc, &engines, Mode::ClosedLoop, |_, _| Ok(())).unwrap();
+    let analyses = analyze_job(&sc, &job);
+    let meta = support::log_meta(&sc, Default::default());
+    let out = dir.join("big.mcap");
+    let report = Report::of(&sc, &job, &analyses).to_json().to_string();
+    write_job_log(
+        &out,
+        &sc.system,
+        &job.trajectories,
+        &analyses,
+        &meta,
+        &report,
+        || false,
+    )
+    .unwrap();
+
+    // The program's own reader takes it whole.
+    let ins = log::inspect(&out).expect("inspect reads the log it wrote");
+    assert!(ins.truncation.is_none() && ins.has_summary);
+    let size = ins.size as usize;
+    println!("log: {size} bytes for {mesh_bytes} bytes of meshes");
+    assert!(
+        size > mesh_bytes && size < mesh_bytes + 1_000_000,
+        "the meshes are stored once: {size} bytes for {mesh_bytes} of meshes"
+    );
+    let topics: Vec<&str> = ins.channels.iter().map(|c| c.topic.as_str()).collect();
+    assert!(topics.contains(&"/analytic/meshes"), "{topics:?}");
+    assert!(!topics.contains(&"/multibody/meshes") && !topics.contains(&"/impulse/meshes"));
+    let mut csv = Vec::new();
+    let dump = log::dump_csv(&out, "/impulse/state", &mut csv).expect("the CSV export reads it");
+    let state = ins.channels.iter().find(|c| c.topic == "/impulse/state");
+    assert_eq!(dump.rows as u64, state.unwrap().message_count);
+    assert!(dump.rows > 1);
+    assert!(dump.truncation.is_none());
+
+    // Each mesh in a message of its own, its bytes exact.
+    let buf = std::fs::read(&out).unwrap();
+    let mut got = Vec::new();
+    for m in mcap::MessageStream::new(&buf).unwrap() {
+        let m = m.unwrap();
+        if m.channel.topic == "/analytic/meshes" {
+            let u = SceneUpdate::decode(&m.data[..]).unwrap();
+            assert_eq!(u.entities.len(), 1);
+            assert_eq!(u.entities[0].models.len(), 1);
+            got.push(u.entities[0].models[0].data.to_vec());
+        }
+    }
+    assert_eq!(got.len(), 4, "one message per mesh visual");
+    for m in &meshes {
+        assert!(got.contains(m), "every mesh comes back byte for byte");
+    }
+    std::fs::remove_dir_all(&dir).ok();
+}
+
 /// A URDF with a capsule, a mesh beside the file and a `package://` mesh that cannot be
 /// resolved: the scenario loads with a warning for the last; the log's scene draws the capsule
 /// as one cylinder and two spheres, and `/<source>/meshes` carries the mesh once, embedded

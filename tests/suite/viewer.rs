@@ -140,7 +140,8 @@ fn layout_uses_current_keys_units_and_the_registry_palette() {
 }
 
 /// Every topic, field, frame and source the layout names is in a fresh log of
-/// `ror --engine all` (the `/<source>/meshes` topics only exist for robots with mesh visuals).
+/// `ror --engine all` (the reference's `/analytic/meshes`, the one copy of a log's meshes, only
+/// exists for robots with mesh visuals).
 #[test]
 fn layout_references_only_what_a_fresh_log_has() {
     let (sc, job) = short_ror();
@@ -187,7 +188,11 @@ fn layout_references_only_what_a_fresh_log_has() {
             .strip_prefix('/')
             .and_then(|t| t.strip_suffix("/meshes"))
         {
-            assert!(sources.contains(source), "{topic}");
+            assert_eq!(
+                source,
+                freefloat::plant::analytic::ANALYTIC.name,
+                "{topic}: meshes are logged once, on the reference's scene"
+            );
         } else {
             assert!(
                 schemas.contains_key(topic),

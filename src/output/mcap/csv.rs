@@ -5,8 +5,8 @@
 //! written before the scan has ended: a damaged file gives an error and no rows, never numbers
 //! from a corrupted chunk; a file cut short gives the rows of its complete chunks and says so.
 
-use super::read::read_file;
-use super::scan::{self, ScanStats, Truncation};
+use super::read::open_log;
+use super::scan::{self, ScanStats, Source, Truncation};
 use super::schema::{CompareMetrics, Message, PlantState, METRICS_SCHEMA, STATE_SCHEMA};
 use super::LogError;
 use std::collections::BTreeMap;
@@ -36,14 +36,22 @@ pub fn dump_csv(
     topic: &str,
     out: &mut dyn std::io::Write,
 ) -> Result<CsvDump, LogError> {
-    let buf = read_file(path)?;
-    dump_csv_bytes(path, &buf, topic, out)
+    dump_csv_source(path, &open_log(path)?, topic, out)
 }
 
 /// [`dump_csv`] of a log already in memory; `path` names it in errors.
 pub fn dump_csv_bytes(
     path: &Path,
     buf: &[u8],
+    topic: &str,
+    out: &mut dyn std::io::Write,
+) -> Result<CsvDump, LogError> {
+    dump_csv_source(path, buf, topic, out)
+}
+
+fn dump_csv_source<S: Source + ?Sized>(
+    path: &Path,
+    src: &S,
     topic: &str,
     out: &mut dyn std::io::Write,
 ) -> Result<CsvDump, LogError> {
@@ -57,7 +65,7 @@ pub fn dump_csv_bytes(
     let mut header: Option<String> = None;
     let scan = scan::scan(
         path,
-        buf,
+        src,
         &mut |channel, h, data| {
             if channel.topic != topic {
                 return Ok(());

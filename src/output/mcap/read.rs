@@ -1,7 +1,7 @@
 //! Reading logs back: `freefloat inspect` (channels, counts, time span, metadata,
 //! attachments, the report's headline figures), from a checked scan of the whole file.
 
-use super::scan::{self, ScanStats, Truncation};
+use super::scan::{self, FileSource, ScanStats, Source, Truncation};
 use super::write::REPORT_ATTACHMENT;
 use super::LogError;
 use crate::analysis::{FigureId, FIGURES};
@@ -33,7 +33,7 @@ pub struct AttachmentInfo {
     /// Media type.
     pub media_type: String,
     /// Size \[bytes\].
-    pub size: usize,
+    pub size: u64,
 }
 
 /// A headline figure of the attached report.
@@ -74,47 +74,17 @@ pub struct Inspection {
     pub headlines: Vec<Headline>,
 }
 
-/// The bytes of a log, read only as far as it can be one: a regular file (never a device or a
-/// FIFO) whose first bytes are the MCAP magic, of at most [`LOG_MAX_BYTES`] bytes. A file that
-/// does not start with the magic is returned as its first bytes only, so the scan names what it
-/// starts with without the rest ever being read.
-pub(super) fn read_file(path: &Path) -> Result<Vec<u8>, LogError> {
-    use crate::scenario::read::{open_regular, ReadError, LOG_MAX_BYTES};
-    use std::io::Read as _;
-    let err = |source| LogError::Io {
+/// A log opened for a scan: a regular file (never a device or a FIFO), of any size: the scan
+/// streams it ([`scan`]'s bounds hold whatever its size), and reads nothing past the magic of
+/// a file that does not start with it.
+pub(super) fn open_log(path: &Path) -> Result<FileSource, LogError> {
+    use crate::scenario::read::open_regular;
+    let (file, size) = open_regular(path, "log").map_err(|source| LogError::Io {
         path: path.to_path_buf(),
         action: "read the log",
         source,
-    };
-    let (file, size) = open_regular(path, "log").map_err(err)?;
-    let mut file = file.take(LOG_MAX_BYTES + 1);
-    let mut buf = Vec::new();
-    (&mut file)
-        .take(mcap::MAGIC.len() as u64)
-        .read_to_end(&mut buf)
-        .map_err(err)?;
-    if !buf.starts_with(mcap::MAGIC) {
-        return Ok(buf);
-    }
-    let too_large = |size| {
-        err(std::io::Error::new(
-            std::io::ErrorKind::InvalidData,
-            ReadError::TooLarge {
-                size,
-                cap: LOG_MAX_BYTES,
-                what: "log",
-            },
-        ))
-    };
-    if size > LOG_MAX_BYTES {
-        return Err(too_large(size));
-    }
-    buf.reserve(size.saturating_sub(buf.len() as u64) as usize);
-    file.read_to_end(&mut buf).map_err(err)?;
-    if buf.len() as u64 > LOG_MAX_BYTES {
-        return Err(too_large(buf.len() as u64));
-    }
-    Ok(buf)
+    })?;
+    Ok(FileSource::new(file, size))
 }
 
 fn headline_figures(report: &serde_json::Value) -> Vec<Headline> {
@@ -145,13 +115,16 @@ fn headline_figures(report: &serde_json::Value) -> Vec<Headline> {
 /// write) gives what its complete records hold and says, in
 /// [`truncation`](Inspection::truncation), where it ends and what was lost.
 pub fn inspect(path: &Path) -> Result<Inspection, LogError> {
-    let buf = read_file(path)?;
-    inspect_bytes(path, &buf)
+    inspect_source(path, &open_log(path)?)
 }
 
 /// [`inspect`] of a log already in memory; `path` names it in errors.
 pub fn inspect_bytes(path: &Path, buf: &[u8]) -> Result<Inspection, LogError> {
-    let scan = scan::scan(path, buf, &mut |_, _, _| Ok(()), &mut ScanStats::default())?;
+    inspect_source(path, buf)
+}
+
+fn inspect_source<S: Source + ?Sized>(path: &Path, src: &S) -> Result<Inspection, LogError> {
+    let scan = scan::scan(path, src, &mut |_, _, _| Ok(()), &mut ScanStats::default())?;
     let mut channels: BTreeMap<String, ChannelInfo> = BTreeMap::new();
     for c in scan.channels.values() {
         let ch = &c.channel;
@@ -180,12 +153,12 @@ pub fn inspect_bytes(path: &Path, buf: &[u8]) -> Result<Inspection, LogError> {
         .iter()
         .map(|a| {
             if a.header.name == REPORT_ATTACHMENT {
-                report = Some(&buf[a.data.clone()]);
+                report = a.data.as_deref();
             }
             AttachmentInfo {
                 name: a.header.name.clone(),
                 media_type: a.header.media_type.clone(),
-                size: a.data.len(),
+                size: a.size,
             }
         })
         .collect();
@@ -195,7 +168,7 @@ pub fn inspect_bytes(path: &Path, buf: &[u8]) -> Result<Inspection, LogError> {
         .unwrap_or_default();
     Ok(Inspection {
         path: path.to_path_buf(),
-        size: buf.len() as u64,
+        size: scan.file_size,
         has_summary: scan.has_summary,
         truncation: scan.truncation,
         channels: channels.into_values().collect(),

@@ -1,6 +1,13 @@
 //! A checked reading of a whole log, record by record: what `inspect` and the CSV export stand
 //! on. Nothing of a file is believed before it is checked.
 //!
+//! - **Streaming**: the scan reads its [`Source`] (a file, or bytes in memory) one record at a
+//!   time at the offsets the framing gives, so a log of any size is read in bounded memory:
+//!   one record body of at most [`MAX_RECORD`] (a chunk: [`MAX_CHUNK_RECORD`]) and its
+//!   decompressed records, attachments streamed in pieces through their CRC, and at most
+//!   [`MAX_RETAINED`] bytes of what a scan keeps (schemas, channels, metadata, the summary,
+//!   one entry per chunk and attachment). A record longer than its bound is refused before
+//!   it is read.
 //! - **Framing** is read here, not by the `mcap` crate: every record's opcode and length are
 //!   checked against the bytes left in the file (or in the chunk) before its body is touched,
 //!   and every field of a body against the bytes left in the body. Record bodies are parsed
@@ -40,12 +47,15 @@ use std::ops::Range;
 use std::path::Path;
 use std::sync::Arc;
 
-/// The largest uncompressed size a chunk may declare \[bytes\] (32 MiB). The writer closes a
+/// The largest uncompressed size a chunk may declare \[bytes\] (48 MiB). The writer closes a
 /// chunk once it holds 1 MiB (`McapWriteOptions::DEFAULT_CHUNK_SIZE`) plus at most one
-/// message of a few kilobytes, so this leaves a margin of 32 for other chunk sizes, while
-/// capping what one chunk can make the reader allocate. A larger declaration is refused
-/// before anything is decompressed.
-pub const MAX_CHUNK_UNCOMPRESSED: u64 = 32 << 20;
+/// message, and its largest message is one mesh of at most 32 MiB
+/// ([`MESH_MAX_BYTES`](crate::scenario::read::MESH_MAX_BYTES); see
+/// [`MAX_MESSAGE_BYTES`](super::write::MAX_MESSAGE_BYTES), checked against this at compile
+/// time), so every chunk freefloat writes is accepted, while what one chunk can make the
+/// reader allocate stays capped. A larger declaration is refused before anything is
+/// decompressed.
+pub const MAX_CHUNK_UNCOMPRESSED: u64 = 48 << 20;
 
 /// How many bytes of decompressed chunk data a file may produce per byte of its size. zstd
 /// shrinks freefloat's logs about threefold (the 15 s R-O-R log of three plants holds 10.2 MB
@@ -65,6 +75,103 @@ pub fn decompression_budget(file_size: u64) -> u64 {
 
 /// Opcode + record length in front of every record \[bytes\].
 const PREFIX: usize = 9;
+
+/// The longest record body other than a chunk's or an attachment's that a scan reads into
+/// memory \[bytes\]: a message may be as large as a chunk's records, so the same bound.
+pub const MAX_RECORD: u64 = MAX_CHUNK_UNCOMPRESSED;
+
+/// The longest chunk record body a scan reads into memory \[bytes\]: its header and
+/// compressed records, which zstd stores in at most 1/128 more than the
+/// [`MAX_CHUNK_UNCOMPRESSED`] bytes they decompress to (and an uncompressed chunk in exactly
+/// as many), with 1 MiB for the header.
+pub const MAX_CHUNK_RECORD: u64 = MAX_CHUNK_UNCOMPRESSED + MAX_CHUNK_UNCOMPRESSED / 64 + (1 << 20);
+
+/// The most a scan keeps in memory of what it has read \[bytes\] (256 MiB): the schemas,
+/// channels and metadata records, the summary section's records, the kept attachment bytes
+/// ([`MAX_KEPT_ATTACHMENT`]) and an entry per chunk and attachment. freefloat's logs keep a
+/// few kilobytes per megabyte of file; a file that needs more is refused where it does.
+pub const MAX_RETAINED: u64 = 256 << 20;
+
+/// The largest attachment whose bytes a scan keeps \[bytes\] (16 MiB; `report.json` and
+/// `scenario.toml` are kilobytes). A larger one is read through its CRC and only described.
+pub const MAX_KEPT_ATTACHMENT: u64 = 16 << 20;
+
+/// How much of a large record (an attachment, what survives of a chunk cut short) is read at
+/// a time \[bytes\].
+const PIECE: u64 = 1 << 20;
+
+/// The bytes a scan reads: random access to a file or to bytes in memory, never more than a
+/// record at a time.
+pub trait Source {
+    /// Its size \[bytes\].
+    fn size(&self) -> u64;
+    /// Fills `out` with the bytes from `pos` on; fails if they are not all there.
+    fn read_at(&self, pos: u64, out: &mut [u8]) -> std::io::Result<()>;
+}
+
+impl Source for [u8] {
+    fn size(&self) -> u64 {
+        self.len() as u64
+    }
+
+    fn read_at(&self, pos: u64, out: &mut [u8]) -> std::io::Result<()> {
+        let end = pos.checked_add(out.len() as u64);
+        match end {
+            Some(end) if end <= self.len() as u64 => {
+                out.copy_from_slice(&self[pos as usize..end as usize]);
+                Ok(())
+            }
+            _ => Err(std::io::ErrorKind::UnexpectedEof.into()),
+        }
+    }
+}
+
+/// A file of a fixed size (the one it had when it was opened: a file that changes while it
+/// is read fails with a read error, never with a mixture).
+pub struct FileSource {
+    file: std::fs::File,
+    size: u64,
+}
+
+impl FileSource {
+    /// `file`, of `size` bytes.
+    pub fn new(file: std::fs::File, size: u64) -> Self {
+        Self { file, size }
+    }
+}
+
+impl Source for FileSource {
+    fn size(&self) -> u64 {
+        self.size
+    }
+
+    fn read_at(&self, pos: u64, out: &mut [u8]) -> std::io::Result<()> {
+        if pos
+            .checked_add(out.len() as u64)
+            .is_none_or(|end| end > self.size)
+        {
+            return Err(std::io::ErrorKind::UnexpectedEof.into());
+        }
+        #[cfg(unix)]
+        {
+            std::os::unix::fs::FileExt::read_exact_at(&self.file, out, pos)
+        }
+        #[cfg(windows)]
+        {
+            let (mut pos, mut out) = (pos, out);
+            while !out.is_empty() {
+                match std::os::windows::fs::FileExt::seek_read(&self.file, out, pos)? {
+                    0 => return Err(std::io::ErrorKind::UnexpectedEof.into()),
+                    n => {
+                        pos += n as u64;
+                        out = &mut out[n..];
+                    }
+                }
+            }
+            Ok(())
+        }
+    }
+}
 
 /// Where in a file something is.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -255,8 +362,13 @@ pub struct ScannedAttachment {
     pub offset: u64,
     /// Its header (name, media type, times).
     pub header: AttachmentHeader,
-    /// Where its data lie in the file.
-    pub data: Range<usize>,
+    /// Its data's size \[bytes\].
+    pub size: u64,
+    /// File offset of its data.
+    pub data_offset: u64,
+    /// Its data, when at most [`MAX_KEPT_ATTACHMENT`] bytes and within what the scan keeps
+    /// ([`MAX_RETAINED`]); `None` for a larger one (read through its CRC, not kept).
+    pub data: Option<Vec<u8>>,
 }
 
 /// What a scan found in a log: everything it reports has been checked.
@@ -292,16 +404,16 @@ pub struct Scan {
 pub type Visitor<'v> =
     dyn FnMut(&Arc<Channel<'static>>, &MessageHeader, &[u8]) -> Result<(), LogError> + 'v;
 
-/// Scans the log `buf` (the bytes of the file `path`, named in errors) record by record, checks
-/// it (see the [module documentation](self)), and calls `visit` with every message. `stats`
-/// counts the work done, also when the scan fails.
-pub fn scan(
+/// Scans the log `src` (the file `path`, or its bytes; `path` names it in errors) record by
+/// record, checks it (see the [module documentation](self)), and calls `visit` with every
+/// message. `stats` counts the work done, also when the scan fails.
+pub fn scan<S: Source + ?Sized>(
     path: &Path,
-    buf: &[u8],
+    src: &S,
     visit: &mut Visitor<'_>,
     stats: &mut ScanStats,
 ) -> Result<Scan, LogError> {
-    Scanner::new(path, buf, visit, stats).run()
+    Scanner::new(path, src, visit, stats).run()
 }
 
 /// Name of a record kind, for messages.
@@ -349,62 +461,6 @@ const SUMMARY_OPCODES: [u8; 8] = [
     op::SUMMARY_OFFSET,
     op::FOOTER,
 ];
-
-/// CRC-32 (IEEE 802.3, reflected, the MCAP specification's), slice-by-8.
-pub mod crc {
-    const fn tables() -> [[u32; 256]; 8] {
-        let mut t = [[0u32; 256]; 8];
-        let mut i = 0;
-        while i < 256 {
-            let mut c = i as u32;
-            let mut k = 0;
-            while k < 8 {
-                c = if c & 1 != 0 {
-                    0xEDB8_8320 ^ (c >> 1)
-                } else {
-                    c >> 1
-                };
-                k += 1;
-            }
-            t[0][i] = c;
-            i += 1;
-        }
-        let mut i = 0;
-        while i < 256 {
-            let mut s = 1;
-            while s < 8 {
-                t[s][i] = (t[s - 1][i] >> 8) ^ t[0][(t[s - 1][i] & 0xff) as usize];
-                s += 1;
-            }
-            i += 1;
-        }
-        t
-    }
-
-    static T: [[u32; 256]; 8] = tables();
-
-    /// The CRC-32 of `data`.
-    pub fn crc32(data: &[u8]) -> u32 {
-        let mut crc = !0u32;
-        let mut words = data.chunks_exact(8);
-        for w in &mut words {
-            let lo = u32::from_le_bytes([w[0], w[1], w[2], w[3]]) ^ crc;
-            let hi = u32::from_le_bytes([w[4], w[5], w[6], w[7]]);
-            crc = T[7][(lo & 0xff) as usize]
-                ^ T[6][((lo >> 8) & 0xff) as usize]
-                ^ T[5][((lo >> 16) & 0xff) as usize]
-                ^ T[4][(lo >> 24) as usize]
-                ^ T[3][(hi & 0xff) as usize]
-                ^ T[2][((hi >> 8) & 0xff) as usize]
-                ^ T[1][((hi >> 16) & 0xff) as usize]
-                ^ T[0][(hi >> 24) as usize];
-        }
-        for &b in words.remainder() {
-            crc = T[0][((crc ^ b as u32) & 0xff) as usize] ^ (crc >> 8);
-        }
-        !crc
-    }
-}
 
 /// The fields of one record body, read front to back, each checked against what is left.
 struct Fields<'a> {
@@ -553,8 +609,20 @@ fn parse_footer(body: &[u8]) -> Result<Footer, String> {
     Ok(footer)
 }
 
-/// One framed record.
-enum Frame<'a> {
+/// One framed record of the file.
+#[derive(Debug, Clone, Copy)]
+enum Frame {
+    /// A complete record: opcode, body length, end offset.
+    Record { opcode: u8, len: u64, end: u64 },
+    /// The bytes end exactly here.
+    End,
+    /// The bytes end inside a record: its opcode (if any byte of it is there) and declared
+    /// length (if its 9-byte prefix is there).
+    Cut { opcode: u8, length: Option<u64> },
+}
+
+/// One framed record of bytes in memory (a chunk's uncompressed records).
+enum SliceFrame<'a> {
     /// A complete record: opcode, body, end offset.
     Record {
         opcode: u8,
@@ -563,45 +631,32 @@ enum Frame<'a> {
     },
     /// The bytes end exactly here.
     End,
-    /// The bytes end inside a record: its opcode (if any byte of it is there) and declared
-    /// length (if its 9-byte prefix is there).
-    Cut { opcode: u8, length: Option<u64> },
+    /// The bytes end inside a record.
+    Cut { opcode: u8 },
 }
 
 /// Frames the record at `pos` of `bytes`.
-fn frame(bytes: &[u8], pos: usize) -> Frame<'_> {
+fn frame_slice(bytes: &[u8], pos: usize) -> SliceFrame<'_> {
     let rest = &bytes[pos..];
     if rest.is_empty() {
-        return Frame::End;
+        return SliceFrame::End;
     }
     let opcode = rest[0];
     if rest.len() < PREFIX {
-        return Frame::Cut {
-            opcode,
-            length: None,
-        };
+        return SliceFrame::Cut { opcode };
     }
     let mut l = [0u8; 8];
     l.copy_from_slice(&rest[1..PREFIX]);
     let len = u64::from_le_bytes(l);
     if len > (rest.len() - PREFIX) as u64 {
-        return Frame::Cut {
-            opcode,
-            length: Some(len),
-        };
+        return SliceFrame::Cut { opcode };
     }
     let end = pos + PREFIX + len as usize;
-    Frame::Record {
+    SliceFrame::Record {
         opcode,
         body: &bytes[pos + PREFIX..end],
         end,
     }
-}
-
-/// Whether `buf` ends as only a complete MCAP file does: with the end magic. A writer that
-/// is killed leaves a prefix of the file, which ends with these 8 bytes only if it is whole.
-fn ends_like_a_complete_file(buf: &[u8]) -> bool {
-    buf.len() >= 2 * MAGIC.len() && buf.ends_with(MAGIC)
 }
 
 /// A chunk read in the data section, for the summary's checks.
@@ -630,12 +685,15 @@ struct Indexed<T> {
     record: T,
 }
 
-struct Scanner<'a, 'v, 'f> {
+struct Scanner<'a, 'v, 'f, S: Source + ?Sized> {
     path: &'a Path,
-    buf: &'a [u8],
+    src: &'a S,
+    size: u64,
     visit: &'v mut Visitor<'f>,
     stats: &'v mut ScanStats,
     budget: u64,
+    /// Bytes kept so far (see [`MAX_RETAINED`]).
+    retained: u64,
     schemas: HashMap<u16, Arc<Schema<'static>>>,
     channels: HashMap<u16, ScannedChannel>,
     message_count: u64,
@@ -652,19 +710,22 @@ struct Scanner<'a, 'v, 'f> {
 
 type Res<T> = Result<T, LogError>;
 
-impl<'a, 'v, 'f> Scanner<'a, 'v, 'f> {
+impl<'a, 'v, 'f, S: Source + ?Sized> Scanner<'a, 'v, 'f, S> {
     fn new(
         path: &'a Path,
-        buf: &'a [u8],
+        src: &'a S,
         visit: &'v mut Visitor<'f>,
         stats: &'v mut ScanStats,
     ) -> Self {
+        let size = src.size();
         Self {
             path,
-            buf,
+            src,
+            size,
             visit,
             stats,
-            budget: decompression_budget(buf.len() as u64),
+            budget: decompression_budget(size),
+            retained: 0,
             schemas: HashMap::new(),
             channels: HashMap::new(),
             message_count: 0,
@@ -705,49 +766,162 @@ impl<'a, 'v, 'f> Scanner<'a, 'v, 'f> {
         })
     }
 
+    /// Reads `out.len()` bytes from `pos` of the source.
+    fn read_at(&self, pos: u64, out: &mut [u8]) -> Res<()> {
+        self.src.read_at(pos, out).map_err(|source| LogError::Io {
+            path: self.path.to_path_buf(),
+            action: "read the log",
+            source,
+        })
+    }
+
+    /// The `n` bytes from `pos` (`n` bounded by the caller).
+    fn bytes_at(&self, pos: u64, n: u64) -> Res<Vec<u8>> {
+        let mut v = vec![0u8; n as usize];
+        self.read_at(pos, &mut v)?;
+        Ok(v)
+    }
+
+    /// The CRC-32 of the bytes `range` of the source, read a piece at a time.
+    fn crc_of(&self, range: Range<u64>) -> Res<u32> {
+        let mut h = crc32fast::Hasher::new();
+        let mut piece = vec![0u8; PIECE.min(range.end - range.start) as usize];
+        let mut pos = range.start;
+        while pos < range.end {
+            let n = PIECE.min(range.end - pos) as usize;
+            self.read_at(pos, &mut piece[..n])?;
+            h.update(&piece[..n]);
+            pos += n as u64;
+        }
+        Ok(h.finalize())
+    }
+
+    /// Counts `bytes` more of what the scan keeps, refusing the file past [`MAX_RETAINED`].
+    fn retain(&mut self, bytes: u64, opcode: u8, at: Location) -> Res<()> {
+        self.retained = self.retained.saturating_add(bytes);
+        if self.retained > MAX_RETAINED {
+            return Err(self.bad_record(
+                opcode,
+                at,
+                format!(
+                    "brings what the scan keeps of the file (schemas, channels, metadata, the \
+                     summary, an entry per chunk and attachment) to {} bytes, more than the \
+                     {MAX_RETAINED} bytes it holds in memory: refused",
+                    self.retained
+                ),
+            ));
+        }
+        Ok(())
+    }
+
+    /// Frames the record at `pos` of the file: reads its opcode and length only.
+    fn frame(&self, pos: u64) -> Res<Frame> {
+        let left = self.size - pos;
+        if left == 0 {
+            return Ok(Frame::End);
+        }
+        let mut prefix = [0u8; PREFIX];
+        let n = left.min(PREFIX as u64) as usize;
+        self.read_at(pos, &mut prefix[..n])?;
+        let opcode = prefix[0];
+        if n < PREFIX {
+            return Ok(Frame::Cut {
+                opcode,
+                length: None,
+            });
+        }
+        let mut l = [0u8; 8];
+        l.copy_from_slice(&prefix[1..]);
+        let len = u64::from_le_bytes(l);
+        if len > left - PREFIX as u64 {
+            return Ok(Frame::Cut {
+                opcode,
+                length: Some(len),
+            });
+        }
+        Ok(Frame::Record {
+            opcode,
+            len,
+            end: pos + PREFIX as u64 + len,
+        })
+    }
+
+    /// The whole record (prefix and body) of `len` body bytes at `start`, refused before it
+    /// is read if its body is longer than a record of its kind may be in memory.
+    fn record(&self, start: u64, opcode: u8, len: u64) -> Res<Vec<u8>> {
+        let cap = if opcode == op::CHUNK {
+            MAX_CHUNK_RECORD
+        } else {
+            MAX_RECORD
+        };
+        if len > cap {
+            return Err(self.bad_record(
+                opcode,
+                Location::File(start),
+                format!(
+                    "declares {len} bytes, more than the {cap} bytes a {} record may have: \
+                     refused before reading it",
+                    record_name(opcode)
+                ),
+            ));
+        }
+        self.bytes_at(start, PREFIX as u64 + len)
+    }
+
+    /// Whether the file ends as only a complete MCAP file does: with the end magic. A writer
+    /// that is killed leaves a prefix of the file, which ends with these 8 bytes only if it
+    /// is whole.
+    fn ends_like_a_complete_file(&self) -> Res<bool> {
+        let m = MAGIC.len() as u64;
+        if self.size < 2 * m {
+            return Ok(false);
+        }
+        Ok(self.bytes_at(self.size - m, m)? == MAGIC)
+    }
+
     fn run(mut self) -> Res<Scan> {
-        let buf = self.buf;
-        let size = buf.len() as u64;
-        if buf.is_empty() {
+        let size = self.size;
+        if size == 0 {
             return Err(self.damage(Damage::NotMcap("the file is empty (0 bytes)".into())));
         }
-        if !buf.starts_with(MAGIC) {
-            let head = &buf[..buf.len().min(MAGIC.len())];
-            return Err(self.damage(Damage::NotMcap(if MAGIC.starts_with(head) {
+        let head = self.bytes_at(0, size.min(MAGIC.len() as u64))?;
+        if head != MAGIC {
+            return Err(self.damage(Damage::NotMcap(if MAGIC.starts_with(&head) {
                 format!("the file ends after {size} bytes, inside the MCAP magic")
             } else {
                 format!(
                     "it does not start with the MCAP magic {} (it starts with {})",
                     hex(MAGIC),
-                    hex(head)
+                    hex(&head)
                 )
             })));
         }
         // A file that ends as a complete one does was not cut short: a record running past
         // its end is damage, not truncation.
-        let complete = ends_like_a_complete_file(buf);
-        let mut pos = MAGIC.len();
-        let (profile, library) = match frame(buf, pos) {
+        let complete = self.ends_like_a_complete_file()?;
+        let mut pos = MAGIC.len() as u64;
+        let (profile, library) = match self.frame(pos)? {
             Frame::Record {
                 opcode: op::HEADER,
-                body,
+                len,
                 end,
             } => {
-                let mut f = Fields::new(body);
+                let rec = self.record(pos, op::HEADER, len)?;
+                let mut f = Fields::new(&rec[PREFIX..]);
                 let header = (|| -> Result<_, String> {
                     let p = f.string("profile")?;
                     let l = f.string("library")?;
                     f.end()?;
                     Ok((p, l))
                 })()
-                .map_err(|e| self.bad_record(op::HEADER, Location::File(pos as u64), e))?;
+                .map_err(|e| self.bad_record(op::HEADER, Location::File(pos), e))?;
                 pos = end;
                 header
             }
             Frame::Record { opcode, .. } => {
                 return Err(self.bad_record(
                     opcode,
-                    Location::File(pos as u64),
+                    Location::File(pos),
                     "the first record of a file must be a header".into(),
                 ))
             }
@@ -762,30 +936,44 @@ impl<'a, 'v, 'f> Scanner<'a, 'v, 'f> {
 
         // The data section.
         let data_end = loop {
-            let start = pos as u64;
-            match frame(buf, pos) {
-                Frame::Record { opcode, body, end } => {
+            let start = pos;
+            match self.frame(pos)? {
+                Frame::Record { opcode, len, end } => {
                     self.stats.records += 1;
                     if opcode != op::MESSAGE_INDEX {
                         self.close_chunk()?;
                     }
-                    let len = (end - pos) as u64;
+                    if !DATA_OPCODES.contains(&opcode) {
+                        return Err(self.bad_record(
+                            opcode,
+                            Location::File(start),
+                            format!("opcode {opcode:#04x} does not belong in the data section"),
+                        ));
+                    }
+                    let rec_len = end - start;
+                    if opcode == op::ATTACHMENT {
+                        self.attachment(start, len)?;
+                        pos = end;
+                        continue;
+                    }
+                    let rec = self.record(start, opcode, len)?;
+                    let body = &rec[PREFIX..];
                     match opcode {
                         op::SCHEMA => self.schema(Location::File(start), body)?,
                         op::CHANNEL => self.channel(Location::File(start), body)?,
                         op::MESSAGE => self.message(Location::File(start), body, None)?,
-                        op::CHUNK => self.chunk(start, len, body)?,
-                        op::MESSAGE_INDEX => self.message_index(start, len, body)?,
-                        op::ATTACHMENT => self.attachment(start, len, body)?,
-                        op::METADATA => self.metadata(start, len, body)?,
-                        op::DATA_END => {
+                        op::CHUNK => self.chunk(start, rec_len, &rec)?,
+                        op::MESSAGE_INDEX => self.message_index(start, rec_len, body)?,
+                        op::METADATA => self.metadata(start, rec_len, body)?,
+                        _ => {
+                            // op::DATA_END, the only other data opcode.
                             let mut f = Fields::new(body);
                             let crc = f
                                 .u32("data_section_crc")
                                 .and_then(|c| f.end().map(|_| c))
                                 .map_err(|e| self.bad_record(opcode, Location::File(start), e))?;
                             if crc != 0 {
-                                let found = crc::crc32(&buf[..pos]);
+                                let found = self.crc_of(0..pos)?;
                                 if found != crc {
                                     return Err(self.damage(Damage::Crc {
                                         what: format!(
@@ -799,13 +987,6 @@ impl<'a, 'v, 'f> Scanner<'a, 'v, 'f> {
                             }
                             pos = end;
                             break pos;
-                        }
-                        _ => {
-                            return Err(self.bad_record(
-                                opcode,
-                                Location::File(start),
-                                format!("opcode {opcode:#04x} does not belong in the data section"),
-                            ))
                         }
                     }
                     pos = end;
@@ -839,24 +1020,25 @@ impl<'a, 'v, 'f> Scanner<'a, 'v, 'f> {
         // The summary and summary offset sections, then the footer.
         let summary_start = data_end;
         let mut summary: Vec<(u8, u64, u64)> = Vec::new();
-        let mut offsets_start: Option<usize> = None;
+        let mut offsets_start: Option<u64> = None;
         let mut parsed = ParsedSummary::default();
         let (footer_start, footer) = loop {
-            let start = pos as u64;
-            match frame(buf, pos) {
+            let start = pos;
+            match self.frame(pos)? {
                 Frame::Record {
                     opcode: op::FOOTER,
-                    body,
+                    len,
                     end,
                 } => {
                     self.stats.records += 1;
-                    let footer = parse_footer(body)
+                    let rec = self.record(start, op::FOOTER, len)?;
+                    let footer = parse_footer(&rec[PREFIX..])
                         .map_err(|e| self.bad_record(op::FOOTER, Location::File(start), e))?;
                     let fs = pos;
                     pos = end;
                     break (fs, footer);
                 }
-                Frame::Record { opcode, body, end } if SUMMARY_OPCODES.contains(&opcode) => {
+                Frame::Record { opcode, len, end } if SUMMARY_OPCODES.contains(&opcode) => {
                     self.stats.records += 1;
                     if offsets_start.is_some() && opcode != op::SUMMARY_OFFSET {
                         return Err(self.bad_record(
@@ -868,11 +1050,12 @@ impl<'a, 'v, 'f> Scanner<'a, 'v, 'f> {
                     if opcode == op::SUMMARY_OFFSET && offsets_start.is_none() {
                         offsets_start = Some(pos);
                     }
-                    let len = (end - pos) as u64;
+                    let rec = self.record(start, opcode, len)?;
+                    self.retain(PREFIX as u64 + len, opcode, Location::File(start))?;
                     parsed
-                        .add(opcode, start, body)
+                        .add(opcode, start, &rec[PREFIX..])
                         .map_err(|e| self.bad_record(opcode, Location::File(start), e))?;
-                    summary.push((opcode, start, len));
+                    summary.push((opcode, start, end - start));
                     pos = end;
                 }
                 Frame::Record { opcode, .. } => {
@@ -897,18 +1080,20 @@ impl<'a, 'v, 'f> Scanner<'a, 'v, 'f> {
             }
         };
 
-        // The end magic.
-        let tail = &buf[pos..];
+        // The end magic: at most 9 bytes of what follows the footer are read.
+        let m = MAGIC.len() as u64;
+        let left = size - pos;
+        let tail = self.bytes_at(pos, left.min(m + 1))?;
         let magic_missing = if tail == MAGIC {
             false
-        } else if tail.len() < MAGIC.len() && MAGIC.starts_with(tail) {
+        } else if left < m && MAGIC.starts_with(&tail) {
             true
         } else {
             return Err(self.bad_record(
                 op::FOOTER,
-                Location::File(footer_start as u64),
-                if tail.len() > MAGIC.len() && tail.starts_with(MAGIC) {
-                    format!("{} bytes follow the end magic", tail.len() - MAGIC.len())
+                Location::File(footer_start),
+                if left > m && tail.starts_with(MAGIC) {
+                    format!("{} bytes follow the end magic", left - m)
                 } else {
                     format!(
                         "is followed by {} instead of the end magic {}",
@@ -922,9 +1107,9 @@ impl<'a, 'v, 'f> Scanner<'a, 'v, 'f> {
         // The footer's offsets and CRC.
         let records_end = offsets_start.unwrap_or(footer_start);
         let has_summary = records_end > summary_start;
-        let want_start = if has_summary { summary_start as u64 } else { 0 };
-        let want_offsets = offsets_start.map_or(0, |o| o as u64);
-        let fo = footer_start as u64;
+        let want_start = if has_summary { summary_start } else { 0 };
+        let want_offsets = offsets_start.unwrap_or(0);
+        let fo = footer_start;
         if footer.summary_start != want_start {
             return Err(self.bad_summary(
                 "footer",
@@ -955,14 +1140,13 @@ impl<'a, 'v, 'f> Scanner<'a, 'v, 'f> {
             ));
         }
         if footer.summary_crc != 0 {
-            let covered = &buf[summary_start..footer_start + PREFIX + 16];
-            let found = crc::crc32(covered);
+            let covered_end = footer_start + PREFIX as u64 + 16;
+            let found = self.crc_of(summary_start..covered_end)?;
             if found != footer.summary_crc {
                 return Err(self.damage(Damage::Crc {
                     what: format!(
-                        "summary section (bytes {summary_start}..{}, checked by the footer at \
-                         byte {footer_start})",
-                        footer_start + PREFIX + 16
+                        "summary section (bytes {summary_start}..{covered_end}, checked by the \
+                         footer at byte {footer_start})"
                     ),
                     expected: footer.summary_crc,
                     found,
@@ -975,7 +1159,7 @@ impl<'a, 'v, 'f> Scanner<'a, 'v, 'f> {
         if magic_missing {
             scan.truncation = Some(Truncation {
                 file_size: size,
-                read_up_to: pos as u64,
+                read_up_to: pos,
                 cut: None,
                 data_complete: true,
                 summary_complete: true,
@@ -987,15 +1171,20 @@ impl<'a, 'v, 'f> Scanner<'a, 'v, 'f> {
 
     /// The error for a record that runs past the end of a file that is not cut short, or that
     /// is of a kind (`valid` lists the kinds) that cannot be where it is.
-    fn overrun(&self, pos: usize, frame: Frame<'_>, section: &str, valid: &[u8]) -> LogError {
-        let at = Location::File(pos as u64);
-        let left = self.buf.len() - pos;
+    fn overrun(&self, pos: u64, frame: Frame, section: &str, valid: &[u8]) -> LogError {
+        let at = Location::File(pos);
+        let left = self.size - pos;
         match frame {
             Frame::End => self.damage(Damage::Record {
-                record: if section == "data" { "data end" } else { "footer" },
+                record: if section == "data" {
+                    "data end"
+                } else {
+                    "footer"
+                },
                 at,
                 problem: format!(
-                    "missing: the {section} section runs to the end of the file, which ends                      with the end magic (it is not cut short)"
+                    "missing: the {section} section runs to the end of the file, which ends \
+                     with the end magic (it is not cut short)"
                 ),
             }),
             Frame::Cut { opcode, .. } if !valid.contains(&opcode) => self.bad_record(
@@ -1013,7 +1202,7 @@ impl<'a, 'v, 'f> Scanner<'a, 'v, 'f> {
                     Some(l) => format!(
                         "declares {l} bytes, but only {} are left before the end of the file, \
                          which ends with the end magic (it is not cut short)",
-                        left - PREFIX
+                        left - PREFIX as u64
                     ),
                     None => format!("only {left} bytes are left for its opcode and length"),
                 },
@@ -1027,12 +1216,15 @@ impl<'a, 'v, 'f> Scanner<'a, 'v, 'f> {
     }
 
     /// For a file cut inside a chunk: checks what survives of the chunk's header (a header
-    /// that contradicts itself is damage, not a cut) and returns its first log time.
-    fn cut_chunk_start(&self, pos: usize, opcode: u8, length: Option<u64>) -> Res<Option<u64>> {
+    /// that contradicts itself is damage, not a cut) and returns its first log time. At most
+    /// [`PIECE`] bytes of it are read.
+    fn cut_chunk_start(&self, pos: u64, opcode: u8, length: Option<u64>) -> Res<Option<u64>> {
         let (op::CHUNK, Some(len)) = (opcode, length) else {
             return Ok(None);
         };
-        let mut f = Fields::new(&self.buf[pos + PREFIX..]);
+        let body_at = pos + PREFIX as u64;
+        let head = self.bytes_at(body_at, (self.size - body_at).min(PIECE))?;
+        let mut f = Fields::new(&head);
         let Ok(h) = parse_chunk_header(&mut f) else {
             return Ok(None); // the cut falls inside the header
         };
@@ -1056,7 +1248,7 @@ impl<'a, 'v, 'f> Scanner<'a, 'v, 'f> {
         };
         match problem {
             Some(p) => Err(self.damage(Damage::Chunk {
-                offset: pos as u64,
+                offset: pos,
                 problem: format!("the file ends inside this chunk, and {p}"),
             })),
             None => Ok(Some(h.message_start_time)),
@@ -1065,18 +1257,18 @@ impl<'a, 'v, 'f> Scanner<'a, 'v, 'f> {
 
     fn truncated(
         self,
-        pos: usize,
+        pos: u64,
         cut: Option<CutRecord>,
         data_complete: bool,
         summary_complete: bool,
         profile: String,
         library: String,
     ) -> Scan {
-        let size = self.buf.len() as u64;
+        let size = self.size;
         let mut scan = self.finish(false, profile, library);
         scan.truncation = Some(Truncation {
             file_size: size,
-            read_up_to: pos as u64,
+            read_up_to: pos,
             cut,
             data_complete,
             summary_complete,
@@ -1087,7 +1279,7 @@ impl<'a, 'v, 'f> Scanner<'a, 'v, 'f> {
 
     fn finish(self, has_summary: bool, profile: String, library: String) -> Scan {
         Scan {
-            file_size: self.buf.len() as u64,
+            file_size: self.size,
             profile,
             library,
             channels: self.channels.into_iter().collect(),
@@ -1127,6 +1319,7 @@ impl<'a, 'v, 'f> Scanner<'a, 'v, 'f> {
                 }
             }
             None => {
+                self.retain(body.len() as u64, op::SCHEMA, at)?;
                 self.schemas.insert(
                     id,
                     Arc::new(Schema {
@@ -1181,6 +1374,7 @@ impl<'a, 'v, 'f> Scanner<'a, 'v, 'f> {
                 }
             }
             None => {
+                self.retain(body.len() as u64, op::CHANNEL, at)?;
                 self.channels.insert(
                     id,
                     ScannedChannel {
@@ -1250,9 +1444,10 @@ impl<'a, 'v, 'f> Scanner<'a, 'v, 'f> {
         }
     }
 
-    fn chunk(&mut self, start: u64, length: u64, body: &[u8]) -> Res<()> {
+    /// A chunk record: `record` is the whole record, its prefix included, of `length` bytes.
+    fn chunk(&mut self, start: u64, length: u64, record: &[u8]) -> Res<()> {
         let at = Location::File(start);
-        let mut f = Fields::new(body);
+        let mut f = Fields::new(&record[PREFIX..]);
         let h = parse_chunk_header(&mut f).map_err(|e| self.bad_record(op::CHUNK, at, e))?;
         let records = f.rest();
         if records.len() as u64 != h.compressed_size {
@@ -1271,7 +1466,7 @@ impl<'a, 'v, 'f> Scanner<'a, 'v, 'f> {
                 start,
                 format!(
                     "declares {} uncompressed bytes, more than the {MAX_CHUNK_UNCOMPRESSED} bytes \
-                 (32 MiB) a chunk may hold: refused before decompressing",
+                 a chunk may hold: refused before decompressing",
                     h.uncompressed_size
                 ),
             ));
@@ -1293,7 +1488,7 @@ impl<'a, 'v, 'f> Scanner<'a, 'v, 'f> {
                     ));
                 }
                 if h.uncompressed_crc != 0 {
-                    let found = crc::crc32(records);
+                    let found = crc32fast::hash(records);
                     if found != h.uncompressed_crc {
                         return Err(self.damage(Damage::Crc {
                             what: format!(
@@ -1307,13 +1502,13 @@ impl<'a, 'v, 'f> Scanner<'a, 'v, 'f> {
                 }
                 let mut pos = 0;
                 loop {
-                    match frame(records, pos) {
-                        Frame::End => break,
-                        Frame::Record { opcode, body, end } => {
+                    match frame_slice(records, pos) {
+                        SliceFrame::End => break,
+                        SliceFrame::Record { opcode, body, end } => {
                             self.chunk_record(start, pos as u64, opcode, body)?;
                             pos = end;
                         }
-                        Frame::Cut { opcode, .. } => {
+                        SliceFrame::Cut { opcode } => {
                             return Err(self.bad_record(
                                 opcode,
                                 Location::Chunk {
@@ -1341,14 +1536,12 @@ impl<'a, 'v, 'f> Scanner<'a, 'v, 'f> {
                          before decompressing",
                         h.uncompressed_size,
                         self.budget,
-                        self.buf.len()
+                        self.size
                     ),
                     ));
                 }
                 self.stats.decompressed_bytes = total;
                 self.stats.chunks_decompressed += 1;
-                let buf = self.buf;
-                let record = &buf[start as usize..(start + length) as usize];
                 self.zstd_chunk(start, record, &h)?;
             }
             other => {
@@ -1374,6 +1567,11 @@ impl<'a, 'v, 'f> Scanner<'a, 'v, 'f> {
             }
             _ => {}
         }
+        self.retain(
+            std::mem::size_of::<ChunkSeen>() as u64 + h.compression.len() as u64,
+            op::CHUNK,
+            at,
+        )?;
         self.chunks.push(ChunkSeen {
             offset: start,
             length,
@@ -1568,33 +1766,98 @@ impl<'a, 'v, 'f> Scanner<'a, 'v, 'f> {
             return Err(bad(self, "lists a message twice".into()));
         }
         let index = open.index;
+        self.retain(16, op::MESSAGE_INDEX, at)?;
         let c = &mut self.chunks[index];
         c.message_indexes.insert(channel, start);
         c.message_index_length += length;
         Ok(())
     }
 
-    fn attachment(&mut self, start: u64, length: u64, body: &[u8]) -> Res<()> {
+    /// An attachment record of `len` body bytes at `start`, streamed: its header read from
+    /// the first [`PIECE`] bytes, its data read a piece at a time through its CRC (when it
+    /// stores one), and kept (see [`ScannedAttachment::data`]) only when small.
+    fn attachment(&mut self, start: u64, len: u64) -> Res<()> {
         let at = Location::File(start);
-        let mut f = Fields::new(body);
-        let (header, data, crc) = (|| -> Result<_, String> {
+        let bad = |s: &Self, e: String| s.bad_record(op::ATTACHMENT, at, e);
+        let body_at = start + PREFIX as u64;
+        let head = self.bytes_at(body_at, len.min(PIECE))?;
+        let mut f = Fields::new(&head);
+        let (header, n) = (|| -> Result<_, String> {
             let header = AttachmentHeader {
                 log_time: f.u64("log_time")?,
                 create_time: f.u64("create_time")?,
                 name: f.string("name")?,
                 media_type: f.string("media_type")?,
             };
-            let n = f.u64("data_size")?;
-            let data_at = f.pos;
-            f.bytes(n, "data")?;
-            let covered = f.pos;
-            let crc = f.u32("crc")?;
-            f.end()?;
-            Ok((header, data_at..covered, crc))
+            Ok((header, f.u64("data_size")?))
         })()
-        .map_err(|e| self.bad_record(op::ATTACHMENT, at, e))?;
+        .map_err(|e| {
+            if len > PIECE {
+                bad(
+                    self,
+                    format!(
+                        "its name and media type take more than the first {PIECE} bytes of the \
+                         record ({e})"
+                    ),
+                )
+            } else {
+                bad(self, e)
+            }
+        })?;
+        // The data, then a 4-byte CRC, then nothing: the checks `Fields` would make.
+        let data_at = f.pos as u64;
+        let left = len - data_at;
+        if n > left {
+            return Err(bad(
+                self,
+                format!("field 'data' needs {n} bytes, only {left} are left in the record"),
+            ));
+        }
+        match left - n {
+            4 => {}
+            r if r < 4 => {
+                return Err(bad(
+                    self,
+                    format!("field 'crc' needs 4 bytes, only {r} are left in the record"),
+                ))
+            }
+            r => {
+                return Err(bad(
+                    self,
+                    format!("{} bytes left over after the last field", r - 4),
+                ))
+            }
+        }
+        let covered = data_at + n;
+        let mut crc_bytes = [0u8; 4];
+        self.read_at(body_at + covered, &mut crc_bytes)?;
+        let crc = u32::from_le_bytes(crc_bytes);
+        let keep = n <= MAX_KEPT_ATTACHMENT
+            && self.retained.saturating_add(n).saturating_add(PIECE) <= MAX_RETAINED;
+        let mut data = keep.then(|| Vec::with_capacity(n as usize));
+        let mut hasher = crc32fast::Hasher::new();
+        let mut piece = Vec::new();
+        // Without a CRC to check, the bytes of an attachment not kept are not read at all.
+        let read_to = if crc != 0 || keep { covered } else { 0 };
+        let mut pos = 0u64;
+        while pos < read_to {
+            let m = PIECE.min(covered - pos);
+            let bytes: &[u8] = if pos + m <= head.len() as u64 {
+                &head[pos as usize..(pos + m) as usize]
+            } else {
+                piece.resize(m as usize, 0);
+                self.read_at(body_at + pos, &mut piece)?;
+                &piece
+            };
+            hasher.update(bytes);
+            if let Some(d) = data.as_mut() {
+                let lo = data_at.saturating_sub(pos).min(m) as usize;
+                d.extend_from_slice(&bytes[lo..]);
+            }
+            pos += m;
+        }
         if crc != 0 {
-            let found = crc::crc32(&body[..data.end]);
+            let found = hasher.finalize();
             if found != crc {
                 return Err(self.damage(Damage::Crc {
                     what: format!("attachment '{}' at byte {start}", header.name),
@@ -1603,14 +1866,22 @@ impl<'a, 'v, 'f> Scanner<'a, 'v, 'f> {
                 }));
             }
         }
-        let base = start as usize + PREFIX;
+        let kept = data.as_ref().map_or(0, |d| d.len() as u64);
+        self.retain(
+            kept + std::mem::size_of::<Indexed<ScannedAttachment>>() as u64
+                + (header.name.len() + header.media_type.len()) as u64,
+            op::ATTACHMENT,
+            at,
+        )?;
         self.attachments.push(Indexed {
             offset: start,
-            length,
+            length: PREFIX as u64 + len,
             record: ScannedAttachment {
                 offset: start,
                 header,
-                data: base + data.start..base + data.end,
+                size: n,
+                data_offset: body_at + data_at,
+                data,
             },
         });
         Ok(())
@@ -1625,6 +1896,7 @@ impl<'a, 'v, 'f> Scanner<'a, 'v, 'f> {
             Ok(Metadata { name, metadata })
         })()
         .map_err(|e| self.bad_record(op::METADATA, Location::File(start), e))?;
+        self.retain(body.len() as u64, op::METADATA, Location::File(start))?;
         self.metadata.push(Indexed {
             offset: start,
             length,
@@ -1782,8 +2054,7 @@ impl<'a, 'v, 'f> Scanner<'a, 'v, 'f> {
             let Some(&i) = chunk_at.get(&ci.chunk_start_offset) else {
                 return Err(bad(format!(
                     "points at byte {}, where no chunk record starts (the file has {} bytes)",
-                    ci.chunk_start_offset,
-                    self.buf.len()
+                    ci.chunk_start_offset, self.size
                 )));
             };
             let c = &self.chunks[i];
@@ -1881,13 +2152,12 @@ impl<'a, 'v, 'f> Scanner<'a, 'v, 'f> {
             let Some(&i) = attachment_at.get(&ai.offset) else {
                 return Err(bad(format!(
                     "points at byte {}, where no attachment record starts (the file has {} bytes)",
-                    ai.offset,
-                    self.buf.len()
+                    ai.offset, self.size
                 )));
             };
             let a = &self.attachments[i];
             let h = &a.record.header;
-            let data_size = (a.record.data.end - a.record.data.start) as u64;
+            let data_size = a.record.size;
             if std::mem::replace(&mut seen[i], true) {
                 return Err(bad(format!(
                     "indexes the attachment at byte {} a second time",
@@ -1937,8 +2207,7 @@ impl<'a, 'v, 'f> Scanner<'a, 'v, 'f> {
             let Some(&i) = metadata_at.get(&mi.offset) else {
                 return Err(bad(format!(
                     "points at byte {}, where no metadata record starts (the file has {} bytes)",
-                    mi.offset,
-                    self.buf.len()
+                    mi.offset, self.size
                 )));
             };
             let m = &self.metadata[i];
@@ -2123,29 +2392,4 @@ fn hex(b: &[u8]) -> String {
         .map(|x| format!("{x:02x}"))
         .collect::<Vec<_>>()
         .join(" ")
-}
-
-#[cfg(test)]
-mod tests {
-    use super::crc::crc32;
-
-    #[test]
-    fn crc32_matches_the_standard_check_value() {
-        assert_eq!(crc32(b"123456789"), 0xCBF4_3926);
-        assert_eq!(crc32(b""), 0);
-        let long: Vec<u8> = (0..1000u32).map(|i| (i * 7 + 3) as u8).collect();
-        // Slice-by-8 against the bytewise definition.
-        let mut c = !0u32;
-        for &b in &long {
-            c ^= b as u32;
-            for _ in 0..8 {
-                c = if c & 1 != 0 {
-                    0xEDB8_8320 ^ (c >> 1)
-                } else {
-                    c >> 1
-                };
-            }
-        }
-        assert_eq!(crc32(&long), !c);
-    }
 }

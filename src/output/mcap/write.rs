@@ -363,37 +363,64 @@ fn place_primitives(
     }
 }
 
-/// The mesh visuals of `sys`, one entity per body that has any, attached to the body's frame
-/// `<source>/<body>` of the `/<source>/tf` channel (`frame_locked`), each mesh embedded
-/// (`ModelPrimitive` with the file's bytes and its media type) and drawn in the source's
-/// colour. Logged once, at the first sample, on `/<source>/meshes`: the transforms move them,
-/// so the bytes are not repeated in every scene update. Each file is read once however many
-/// visuals use it, as a regular file of at most [`MESH_MAX_BYTES`] (the scenario checked that
-/// when it was loaded, with the file's confinement to the robot's folders); a file that cannot
-/// be read so now is left out.
+/// The largest message a log holds \[bytes\]: a mesh of at most
+/// [`MESH_MAX_BYTES`](crate::scenario::read::MESH_MAX_BYTES) in a message of its own, with
+/// 1 MiB for its entity. A message cannot be split between chunks, so a chunk holds at most
+/// the writer's [`CHUNK_SIZE`] plus its last message: this keeps every chunk within the
+/// [`MAX_CHUNK_UNCOMPRESSED`](super::scan::MAX_CHUNK_UNCOMPRESSED) that `inspect` accepts
+/// (checked at compile time), so every log freefloat writes reads back.
+pub const MAX_MESSAGE_BYTES: u64 = crate::scenario::read::MESH_MAX_BYTES + (1 << 20);
+
+/// The uncompressed size at which the writer closes a chunk \[bytes\] (the `mcap` crate's
+/// default, 1 MiB).
+pub const CHUNK_SIZE: u64 = 1 << 20;
+
+const _: () = assert!(
+    CHUNK_SIZE == McapWriteOptions::DEFAULT_CHUNK_SIZE
+        && CHUNK_SIZE + MAX_MESSAGE_BYTES + (1 << 20) <= super::scan::MAX_CHUNK_UNCOMPRESSED,
+    "a chunk the writer closes must be one the reader accepts"
+);
+
+/// The mesh visuals of `sys`, one entity per visual (so one message per mesh: see
+/// [`MAX_MESSAGE_BYTES`]), attached to the body's frame `<source>/<body>` of the
+/// `/<source>/tf` channel (`frame_locked`), each mesh embedded (`ModelPrimitive` with the
+/// file's bytes and its media type) and drawn in the source's colour. Logged once, at the
+/// first sample, on the reference's `/<source>/meshes` only: the transforms move them, so the
+/// bytes are not repeated in every scene update, and a system with meshes is drawn overlaid
+/// ([`DisplayOffsets`]), where every plant's copy would fall on the reference's, so they are
+/// not repeated per plant either. Each file is read once however many visuals use it, as a
+/// regular file of at most [`MESH_MAX_BYTES`](crate::scenario::read::MESH_MAX_BYTES) (the
+/// scenario checked that when it was loaded, with the file's confinement to the robot's
+/// folders); a file that cannot be read so now is left out.
 fn mesh_entities(sys: &System, source: &str, color: Color) -> Vec<SceneEntity> {
     use crate::scenario::read::{read_capped, MESH_MAX_BYTES};
     let mut read: std::collections::HashMap<&Path, Option<prost::bytes::Bytes>> =
         std::collections::HashMap::new();
     let mut out = Vec::new();
     for body in &sys.bodies {
-        let models: Vec<ModelPrimitive> = body
-            .visuals
-            .iter()
-            .filter_map(|v| {
-                let Shape::Mesh { path, scale } = &v.shape else {
-                    return None;
-                };
-                let media_type = mesh_media_type(path)?;
-                let data = read
-                    .entry(path.as_path())
-                    .or_insert_with(|| {
-                        read_capped(path, MESH_MAX_BYTES, "mesh")
-                            .ok()
-                            .map(prost::bytes::Bytes::from)
-                    })
-                    .clone()?;
-                Some(ModelPrimitive {
+        for (k, v) in body.visuals.iter().enumerate() {
+            let Shape::Mesh { path, scale } = &v.shape else {
+                continue;
+            };
+            let Some(media_type) = mesh_media_type(path) else {
+                continue;
+            };
+            let Some(data) = read
+                .entry(path.as_path())
+                .or_insert_with(|| {
+                    read_capped(path, MESH_MAX_BYTES, "mesh")
+                        .ok()
+                        .map(prost::bytes::Bytes::from)
+                })
+                .clone()
+            else {
+                continue;
+            };
+            out.push(SceneEntity {
+                frame_id: format!("{source}/{}", body.name),
+                id: format!("{source}/meshes/{}/{k}", body.name),
+                frame_locked: true,
+                models: vec![ModelPrimitive {
                     pose: Some(fg_pose(&v.pose)),
                     scale: Some(fg_vec(scale)),
                     color: Some(color),
@@ -401,15 +428,7 @@ fn mesh_entities(sys: &System, source: &str, color: Color) -> Vec<SceneEntity> {
                     url: String::new(),
                     media_type: media_type.to_string(),
                     data,
-                })
-            })
-            .collect();
-        if !models.is_empty() {
-            out.push(SceneEntity {
-                frame_id: format!("{source}/{}", body.name),
-                id: format!("{source}/meshes/{}", body.name),
-                frame_locked: true,
-                models,
+                }],
                 ..Default::default()
             });
         }
@@ -442,8 +461,9 @@ struct SourceLog {
     tf: Channel<FrameTransforms>,
     scene: Channel<SceneUpdate>,
     state: Channel<PlantState>,
-    /// `/<source>/meshes` (only with meshes) and its one message, until it is logged.
-    meshes: Option<(Channel<SceneUpdate>, Option<SceneUpdate>)>,
+    /// `/<source>/meshes` (the reference's, only with meshes) and its messages, one per mesh
+    /// visual, until they are logged.
+    meshes: Option<(Channel<SceneUpdate>, Vec<SceneUpdate>)>,
     tf_msg: FrameTransforms,
     scene_msg: SceneUpdate,
     state_msg: PlantState,
@@ -518,7 +538,7 @@ impl McapLog {
         let opts = McapWriteOptions::new()
             .compression(Some(McapCompression::Zstd))
             .use_chunks(true)
-            .chunk_size(Some(McapWriteOptions::DEFAULT_CHUNK_SIZE))
+            .chunk_size(Some(CHUNK_SIZE))
             .emit_statistics(true)
             .emit_summary_records(true)
             .emit_summary_offsets(true)
@@ -915,15 +935,21 @@ impl SourceLog {
                 ..Default::default()
             });
         }
-        let mesh = mesh_entities(sys, source, color);
+        let mesh = if index == 0 {
+            mesh_entities(sys, source, color)
+        } else {
+            Vec::new()
+        };
         let meshes = (!mesh.is_empty()).then(|| {
             (
                 ctx.channel_builder(format!("/{source}/meshes"))
                     .build::<SceneUpdate>(),
-                Some(SceneUpdate {
-                    deletions: Vec::new(),
-                    entities: mesh,
-                }),
+                mesh.into_iter()
+                    .map(|e| SceneUpdate {
+                        deletions: Vec::new(),
+                        entities: vec![e],
+                    })
+                    .collect(),
             )
         });
         Self {
@@ -1014,7 +1040,7 @@ impl SourceLog {
         }
         self.tf.log_with_time(&self.tf_msg, t_ns);
         if let Some((channel, pending)) = &mut self.meshes {
-            if let Some(mut msg) = pending.take() {
+            for mut msg in pending.drain(..) {
                 for e in &mut msg.entities {
                     e.timestamp = Some(ts);
                 }
