@@ -144,8 +144,9 @@ pub struct JacobianArgs {
 
 #[derive(clap::Args)]
 pub struct SweepArgs {
-    /// Scenario file or preset name (`ro`, `ror`).
-    pub scenario: String,
+    /// Scenario file or preset name (`ro`, `ror`); none with `--merge`.
+    #[arg(required_unless_present = "merge")]
+    pub scenario: Option<String>,
     /// A varied field and its values: COUNT values from START to STOP, both included (COUNT = 1
     /// is START alone); FIELD is any field `--set` takes, e.g. `engine.substeps=8:38:16` or
     /// `robot[0].link[1].mass=90:110:5`. Several make the grid of every combination, the first
@@ -186,6 +187,29 @@ pub struct SweepArgs {
     /// Do not write the SVG plots.
     #[arg(long)]
     pub no_plots: bool,
+    /// Where the CSV goes (the part's with `--shard`, the merged one with `--merge`); default
+    /// `<out>/<scenario>.sweep.csv`, or `<out>/<scenario>.sweep.part-K-of-N.csv` for a part.
+    /// The plots go to `--out`.
+    #[arg(long, value_name = "FILE")]
+    pub csv: Option<PathBuf>,
+    /// Run only the K-th of N interleaved parts of the grid: variant i (0-based, the CSV's
+    /// `variant` column) belongs to shard (i mod N) + 1, so K counts from 1 to N, as Slurm's
+    /// `sbatch --array=1-N` numbers its tasks (`--shard $SLURM_ARRAY_TASK_ID/N`). Writes a
+    /// part (the rows of shard K after two `#` lines that identify the sweep; no plots) for
+    /// `--merge`; a shard with no variant (N larger than the grid) writes an empty part.
+    #[arg(long, value_name = "K/N", conflicts_with = "merge")]
+    pub shard: Option<String>,
+    /// Join the N parts of a sharded sweep into the CSV (and the plots) the unsharded sweep
+    /// writes, byte for byte. The scenario is read again, as the shards named it (run the
+    /// merge where they ran). Refused, with nothing written: a part of another sweep or of
+    /// another program version, a shard missing or given twice, a damaged or cut part.
+    #[arg(
+        long,
+        value_name = "PARTS",
+        num_args = 1..,
+        conflicts_with_all = ["scenario", "vary", "random_initial", "seed", "engine", "replay", "set", "threads"]
+    )]
+    pub merge: Vec<PathBuf>,
 }
 
 /// Cross-validation harness for free-floating space robots: the momentum-based Generalized
@@ -215,7 +239,8 @@ pub enum Command {
     Bless(CheckArgs),
     /// Run every variant of a grid of field values in parallel; write one CSV row per variant
     /// (the varied values and every headline figure) and a plot of each headline figure
-    /// against the first varied field.
+    /// against the first varied field. `--shard K/N` runs one of N interleaved parts of the
+    /// grid (for a batch system's job array), `--merge PARTS...` joins the parts.
     Sweep(SweepArgs),
     /// Print the Generalized Jacobian Matrix J* (Eq. 5 / 7) of the scenario's task frame at
     /// the initial pose or at given joint coordinates.

@@ -26,6 +26,7 @@ mod converge;
 mod inspect;
 mod jacobian;
 mod run;
+mod shard;
 mod sweep;
 
 use args::{Cli, Command};

@@ -2,7 +2,8 @@
 //! be refused is refused before anything runs (the ranges, the fields, the size of the grid,
 //! every variant's scenario, the output paths); a variant that fails while it runs is a row
 //! with its error, and the command then exits 1 after writing the outputs. Ctrl-C stops it
-//! between samples and writes nothing.
+//! between samples and writes nothing. `--shard K/N` runs one part of the grid and writes a
+//! part for `--merge` ([`super::shard`]).
 
 use super::args::SweepArgs;
 use super::common::{
@@ -12,9 +13,11 @@ use super::Outcome;
 use anyhow::{bail, Result};
 use freefloat::analysis::FigureId;
 use freefloat::output::files::write_new;
+use freefloat::output::shard::{part_name, part_text};
 use freefloat::output::sweep::{
     csv_name, headline_figures, plot_name, run_plants, sweep_csv, variant_report, write_sweep_plots,
 };
+use freefloat::run::shard::Shard;
 use freefloat::run::sweep::{Plan, Pool, RandomInitial, Vary};
 use freefloat::run::Mode;
 use std::fmt::Write as _;
@@ -74,7 +77,14 @@ fn wrap(text: &str, width: usize, lines: usize) -> Vec<String> {
 }
 
 pub fn sweep(args: SweepArgs) -> Result<Outcome> {
-    let spec = args.scenario.as_str();
+    if !args.merge.is_empty() {
+        return super::shard::merge(&args);
+    }
+    // clap requires the scenario unless `--merge` is given.
+    let Some(spec) = args.scenario.as_deref() else {
+        bail!("sweep: give a scenario file or preset name (or --merge PARTS...)");
+    };
+    let shard = args.shard.as_deref().map(Shard::parse).transpose()?;
     let base = load(spec, &args.set)?;
     let varies = args
         .vary
@@ -86,6 +96,15 @@ pub fn sweep(args: SweepArgs) -> Result<Outcome> {
         seed: args.seed,
     });
     let plan = Plan::new(&base, &args.set, &varies, random)?;
+    // A part's header describes the whole grid; then only the shard's variants are run.
+    let part = shard
+        .map(|s| super::shard::part_header(&args, s, &base, &plan))
+        .transpose()?;
+    let grid_len = plan.len();
+    let plan = match shard {
+        Some(s) => s.of(&plan),
+        None => plan,
+    };
     // The pool's size is always said, so that RAYON_NUM_THREADS cannot pass the limit.
     let threads = match args.threads {
         Some(n) => usize::from(n),
@@ -108,10 +127,15 @@ pub fn sweep(args: SweepArgs) -> Result<Outcome> {
     // The outputs are staged before anything runs, so a folder that cannot take them is
     // refused now, not after the sweep.
     let mut files = output_set(&base);
-    let csv_path = args.out.join(csv_name(&base.name));
-    let csv_staged = files.stage(&csv_path, "--out")?;
+    let (csv_path, flag) = match (&args.csv, shard) {
+        (Some(path), _) => (path.clone(), "--csv"),
+        (None, Some(s)) => (args.out.join(part_name(&base.name, s)), "--out"),
+        (None, None) => (args.out.join(csv_name(&base.name)), "--out"),
+    };
+    let csv_staged = files.stage(&csv_path, flag)?;
     let mut plots: Vec<(FigureId, std::path::PathBuf, std::path::PathBuf)> = Vec::new();
-    if !args.no_plots {
+    // A part has no plots: the merge draws them from every part.
+    if !args.no_plots && shard.is_none() {
         for f in headline_figures() {
             let path = args.out.join(plot_name(&base.name, f.id));
             plots.push((f.id, files.stage(&path, "--out")?, path));
@@ -143,7 +167,12 @@ pub fn sweep(args: SweepArgs) -> Result<Outcome> {
         .map(|o| o.unwrap_or_else(|| Err("not run".into())))
         .collect();
 
-    write_new(&csv_staged, sweep_csv(&plan, &plants, &outcomes).as_bytes())?;
+    let csv = sweep_csv(&plan, &plants, &outcomes);
+    let csv = match part {
+        Some(h) => part_text(h, &base.name, &csv)?,
+        None => csv,
+    };
+    write_new(&csv_staged, csv.as_bytes())?;
     let staged: Vec<(FigureId, std::path::PathBuf)> =
         plots.iter().map(|(f, s, _)| (*f, s.clone())).collect();
     write_sweep_plots(&staged, &base.name, &plan, &plants, &outcomes)?;
@@ -173,6 +202,26 @@ pub fn sweep(args: SweepArgs) -> Result<Outcome> {
     )?;
     let row = |s: &mut String, key: &str, value: &str| writeln!(s, "  {key:<12}{value}");
     row(&mut s, "plants", &names.join(", "))?;
+    if let Some(k) = shard {
+        let which = format!(
+            "{k}: the variants i with i mod {} = {} of the grid's {grid_len}",
+            k.count,
+            k.index - 1
+        );
+        row(&mut s, "shard", &which)?;
+        if plan.is_empty() {
+            row(
+                &mut s,
+                "",
+                &format!("none of them (N = {} > {grid_len}): an empty part", k.count),
+            )?;
+        }
+        row(
+            &mut s,
+            "",
+            &format!("join the {} parts with `freefloat sweep --merge`", k.count),
+        )?;
+    }
     for a in &plan.axes {
         let first = a.format(a.values[0]);
         let last = a.format(a.values[a.values.len() - 1]);
@@ -214,7 +263,7 @@ pub fn sweep(args: SweepArgs) -> Result<Outcome> {
     const SHOWN: usize = 5;
     for (i, e) in failed.iter().take(SHOWN) {
         let v = &plan.variants[*i];
-        let text = format!("variant {i} ({}): {e}", v.overrides.join(" "));
+        let text = format!("variant {} ({}): {e}", v.index, v.overrides.join(" "));
         for (k, line) in wrap(&text, 66, 4).iter().enumerate() {
             row(&mut s, if k == 0 { "failed" } else { "" }, line)?;
         }

@@ -18,7 +18,7 @@ use super::plots::{sweep_plot, PlotError, SweepSeries};
 use super::report::Report;
 use crate::analysis::{analyze_job, FigureDef, FigureId, FIGURES};
 use crate::plant::{registry, PlantKind};
-use crate::run::sweep::Plan;
+use crate::run::sweep::{Plan, Variant};
 use crate::run::{run_job, Mode, RunError, Stop};
 use crate::scenario::Scenario;
 use std::path::PathBuf;
@@ -85,8 +85,14 @@ fn value(o: &Outcome, plant: &str, figure: FigureId) -> Option<f64> {
     o.as_ref().ok()?.plant(plant)?.get(figure)
 }
 
-/// The sweep's CSV; `outcomes` in grid order, one per variant of `plan`.
-pub fn sweep_csv(plan: &Plan, plants: &[&PlantKind], outcomes: &[Outcome]) -> String {
+/// A CSV line: the fields, quoted where they must be, joined by commas, ended by `\n`.
+pub(crate) fn line(fields: &[String]) -> String {
+    let cells: Vec<String> = fields.iter().map(|f| cell(f)).collect();
+    cells.join(",") + "\n"
+}
+
+/// The CSV's first line: the column names.
+pub fn csv_header(plan: &Plan, plants: &[&PlantKind]) -> String {
     let mut header = vec!["variant".to_string()];
     header.extend(plan.columns());
     header.push("status".into());
@@ -95,25 +101,36 @@ pub fn sweep_csv(plan: &Plan, plants: &[&PlantKind], outcomes: &[Outcome]) -> St
             header.push(format!("{}.{} [{}]", p.name, f.name, f.unit));
         }
     }
-    let mut out = String::new();
-    let line = |fields: Vec<String>| {
-        let cells: Vec<String> = fields.iter().map(|f| cell(f)).collect();
-        cells.join(",") + "\n"
-    };
-    out.push_str(&line(header));
+    line(&header)
+}
+
+/// The CSV line of variant `v` of `plan`: its index, its cells, `status` (`ok` or the error,
+/// on one line) and `figures` (each plant's headline figures in order; `None` is empty).
+pub(crate) fn csv_row(plan: &Plan, v: &Variant, status: &str, figures: &[Option<f64>]) -> String {
+    let mut row = vec![v.index.to_string()];
+    row.extend(plan.cells(v));
+    row.push(status.to_string());
+    row.extend(
+        figures
+            .iter()
+            .map(|x| x.map_or(String::new(), |x| format!("{x:?}"))),
+    );
+    line(&row)
+}
+
+/// The sweep's CSV; `outcomes` in grid order, one per variant of `plan`.
+pub fn sweep_csv(plan: &Plan, plants: &[&PlantKind], outcomes: &[Outcome]) -> String {
+    let mut out = csv_header(plan, plants);
     for (v, o) in plan.variants.iter().zip(outcomes) {
-        let mut row = vec![v.index.to_string()];
-        row.extend(plan.cells(v));
-        row.push(match o {
+        let status = match o {
             Ok(_) => "ok".into(),
             Err(e) => e.replace(['\n', '\r'], " "),
-        });
-        for p in plants {
-            for f in headline_figures() {
-                row.push(value(o, p.name, f.id).map_or(String::new(), |x| format!("{x:?}")));
-            }
-        }
-        out.push_str(&line(row));
+        };
+        let figures: Vec<Option<f64>> = plants
+            .iter()
+            .flat_map(|p| headline_figures().map(move |f| value(o, p.name, f.id)))
+            .collect();
+        out.push_str(&csv_row(plan, v, &status, &figures));
     }
     out
 }
@@ -134,7 +151,7 @@ fn median(v: &mut [f64]) -> f64 {
 fn figure_series(
     plan: &Plan,
     plants: &[&PlantKind],
-    outcomes: &[Outcome],
+    values: &FigureValues,
     figure: FigureId,
 ) -> (Vec<SweepSeries>, String, bool) {
     let with_axes = !plan.axes.is_empty();
@@ -183,7 +200,7 @@ fn figure_series(
             for (k, &x) in xs.iter().enumerate() {
                 let mut vals: Vec<f64> = at[g * xs.len() + k]
                     .iter()
-                    .filter_map(|&i| value(&outcomes[i], p.name, figure))
+                    .filter_map(|&i| values(i, p.name, figure))
                     .filter(|v| v.is_finite())
                     .collect();
                 positive.extend(vals.iter().copied().filter(|v| *v > 0.0));
@@ -254,6 +271,10 @@ fn figure_series(
     (series, note, log)
 }
 
+/// The value of a headline figure of a plant in a variant (by its position in the plan):
+/// `None` when the variant failed or the plant has no such figure.
+pub type FigureValues<'a> = dyn Fn(usize, &str, FigureId) -> Option<f64> + 'a;
+
 /// Writes the plot of each headline figure to its path in `paths` (`(figure, staged path)`).
 pub fn write_sweep_plots(
     paths: &[(FigureId, PathBuf)],
@@ -261,6 +282,19 @@ pub fn write_sweep_plots(
     plan: &Plan,
     plants: &[&PlantKind],
     outcomes: &[Outcome],
+) -> Result<(), PlotError> {
+    let values = |i: usize, plant: &str, figure: FigureId| value(&outcomes[i], plant, figure);
+    write_sweep_plots_of(paths, scenario, plan, plants, &values)
+}
+
+/// [`write_sweep_plots`] from the figures alone (as a merge of shards reads them back from
+/// the CSV, where `{:?}` gave every bit): the same plots for the same figures.
+pub fn write_sweep_plots_of(
+    paths: &[(FigureId, PathBuf)],
+    scenario: &str,
+    plan: &Plan,
+    plants: &[&PlantKind],
+    values: &FigureValues,
 ) -> Result<(), PlotError> {
     let x_desc = match plan.axes.first() {
         Some(a) => match a.unit {
@@ -270,7 +304,7 @@ pub fn write_sweep_plots(
         None => "initial configuration".into(),
     };
     for (figure, path) in paths {
-        let (series, note, log) = figure_series(plan, plants, outcomes, *figure);
+        let (series, note, log) = figure_series(plan, plants, values, *figure);
         let def = figure.def();
         let title = format!(
             "{scenario}: {} against {x_desc}{}",

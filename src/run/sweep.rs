@@ -444,7 +444,8 @@ impl Plan {
         self.variants.len()
     }
 
-    /// Whether the grid is empty (never, once checked).
+    /// Whether the plan has no variant: never a grid as [`Plan::new`] checks it, but a shard
+    /// of a grid smaller than its N ([`super::shard::Shard::of`]).
     pub fn is_empty(&self) -> bool {
         self.variants.is_empty()
     }
