@@ -77,6 +77,10 @@ mod cli;
 #[path = "suite/sweep.rs"]
 mod sweep;
 
+/// Sweeps in shards: N processes merged into the unsharded file, byte for byte; refusals.
+#[path = "suite/shard.rs"]
+mod shard;
+
 /// Physical properties pinned without any baseline: oracles computed another way, in 3-D.
 #[path = "suite/physics.rs"]
 mod physics;

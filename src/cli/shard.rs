@@ -118,7 +118,7 @@ pub fn merge(args: &SweepArgs) -> Result<Outcome> {
     // No output may replace an input: the scenario's files, and the parts themselves.
     let mut files = output_set(&base);
     for p in &parts {
-        files.guard(&p.path, "a sweep part being merged");
+        files.guard(&p.path, "a sweep part");
     }
     let (csv_path, flag) = match &args.csv {
         Some(path) => (path.clone(), "--csv"),

@@ -187,11 +187,12 @@ pub fn read_part(path: &Path) -> Result<Part, MergeError> {
             MAGIC.trim_end()
         ))
     };
-    let (first, rest) = text.split_once('\n').ok_or_else(not_part)?;
-    let (second, csv) = rest.split_once('\n').ok_or_else(not_part)?;
-    if !first.starts_with(MAGIC) {
+    if !text.starts_with(MAGIC) {
         return Err(not_part());
     }
+    let cut = || err("damaged: cut short before the end of its header line".into());
+    let (_, rest) = text.split_once('\n').ok_or_else(cut)?;
+    let (second, csv) = rest.split_once('\n').ok_or_else(cut)?;
     let json = second.strip_prefix("# ").ok_or_else(not_part)?;
     let header: PartHeader = serde_json::from_str(json).map_err(|e| {
         err(format!(
