@@ -497,3 +497,98 @@ fn a_scenario_changed_since_the_shards_ran_is_refused_and_parts_are_never_replac
     refused(&r, &out, &["has changed since the shard ran"]);
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// A stand-in for Slurm's `sbatch`: runs an array's tasks one after the other with
+/// `SLURM_ARRAY_TASK_ID` set (their output to `--output`, `%a` the task), or a single job, at
+/// once; records each call's `--array` and `--dependency` and prints a job id as
+/// `--parsable` does. Any other option is an error, so the script's use of sbatch is pinned.
+#[cfg(unix)]
+const STUB_SBATCH: &str = r#"#!/usr/bin/env bash
+set -u
+array= dep= out=
+while [ $# -gt 0 ]; do
+  case "$1" in
+    --array=*) array="${1#--array=}" ;;
+    --dependency=*) dep="${1#--dependency=}" ;;
+    --output=*) out="${1#--output=}" ;;
+    --parsable | --job-name=*) ;;
+    -*) echo "stub sbatch: unexpected option $1" >&2; exit 2 ;;
+    *) break ;;
+  esac
+  shift
+done
+echo "array=$array dependency=$dep" >> "$SBATCH_LOG"
+if [ -n "$array" ]; then
+  for k in $(seq "${array%-*}" "${array#*-}"); do
+    SLURM_ARRAY_TASK_ID=$k bash "$@" > "${out//%a/$k}" 2>&1
+  done
+  echo 41
+else
+  bash "$@" > "$out" 2>&1
+  echo 42
+fi
+"#;
+
+/// The shipped `scripts/sweep-slurm.sh`, with [`STUB_SBATCH`] on the PATH: one array of N
+/// tasks (`--array=1-N`), each a shard, then a merge job depending on the array with
+/// `afterany`; the merged CSV and plots are the unsharded sweep's, byte for byte.
+#[cfg(unix)]
+#[test]
+fn the_slurm_script_runs_an_array_of_shards_and_a_merge_after_it() {
+    use std::os::unix::fs::PermissionsExt as _;
+    let dir = scratch("slurm");
+    let bin = dir.join("bin");
+    std::fs::create_dir_all(&bin).unwrap();
+    let stub = bin.join("sbatch");
+    std::fs::write(&stub, STUB_SBATCH).unwrap();
+    std::fs::set_permissions(&stub, std::fs::Permissions::from_mode(0o755)).unwrap();
+    let log = dir.join("sbatch.log");
+    let out = dir.join("out");
+    let path = format!(
+        "{}:{}",
+        bin.display(),
+        std::env::var("PATH").unwrap_or_default()
+    );
+    let mut args: Vec<&str> = vec!["scripts/sweep-slurm.sh", "3", "ro"];
+    args.extend(SHORT);
+    args.extend(GRID);
+    let r = std::process::Command::new("bash")
+        .args(&args)
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .env("PATH", path)
+        .env("SBATCH_LOG", &log)
+        .env("FREEFLOAT", env!("CARGO_BIN_EXE_freefloat"))
+        .env("OUT", &out)
+        .env_remove("SBATCH_ARGS")
+        .output()
+        .expect("bash runs");
+    assert!(r.status.success(), "{}", text(&r));
+    let calls = std::fs::read_to_string(&log).unwrap();
+    println!(
+        "sbatch calls:\n{calls}{}",
+        String::from_utf8_lossy(&r.stdout)
+    );
+    assert_eq!(
+        calls, "array=1-3 dependency=\narray= dependency=afterany:41\n",
+        "one array of 3 tasks, then the merge after it"
+    );
+    let full = dir.join("full");
+    assert!(sweep(&full, &GRID, &[]).status.success());
+    for name in entries(&full) {
+        let a = std::fs::read(full.join(&name)).unwrap();
+        let b = std::fs::read(out.join(&name)).unwrap_or_default();
+        assert!(
+            a == b,
+            "{name}: the script's merged sweep differs from the unsharded one"
+        );
+    }
+    // The script refuses what it sets itself.
+    let r = std::process::Command::new("bash")
+        .args(["scripts/sweep-slurm.sh", "3", "ro", "--out", "x"])
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .env("FREEFLOAT", env!("CARGO_BIN_EXE_freefloat"))
+        .output()
+        .unwrap();
+    assert_eq!(r.status.code(), Some(2), "{}", text(&r));
+    std::fs::remove_dir_all(&dir).ok();
+}
