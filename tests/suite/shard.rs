@@ -84,9 +84,35 @@ fn refused(r: &Output, out: &Path, names: &[&str]) -> String {
     err
 }
 
-/// The three parts of the test grid, run as three processes, in `dir`.
+/// The three parts of the test grid, run as three processes at once into the one folder `dir`
+/// (as GNU parallel runs them), each waited for.
 fn three_parts(dir: &Path) -> Vec<PathBuf> {
-    (1..=3).map(|k| shard(dir, &GRID, k, 3)).collect()
+    let children: Vec<_> = (1..=3)
+        .map(|k| {
+            let spec = format!("{k}/3");
+            let mut args = vec!["sweep", "ro", "--out", dir.to_str().unwrap()];
+            args.extend(SHORT);
+            args.extend(GRID);
+            args.extend(["--shard", &spec, "--threads", "1"]);
+            support::bin()
+                .args(&args)
+                .stdout(std::process::Stdio::piped())
+                .stderr(std::process::Stdio::piped())
+                .spawn()
+                .expect("freefloat starts")
+        })
+        .collect();
+    children
+        .into_iter()
+        .zip(1..=3)
+        .map(|(c, k)| {
+            let r = c.wait_with_output().expect("freefloat ends");
+            assert!(r.status.success(), "shard {k}/3: {}", text(&r));
+            let part = dir.join(format!("ro.sweep.part-{k}-of-3.csv"));
+            assert!(part.is_file(), "shard {k}/3 wrote {}", part.display());
+            part
+        })
+        .collect()
 }
 
 /// The text of a part after `edit`, written back as it was named.
