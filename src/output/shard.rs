@@ -20,6 +20,13 @@
 //! ([`scenario_fingerprint`]) and of the whole grid ([`grid_fingerprint`]), the grid's size,
 //! the number of rows the part holds and the CRC-32 of its CSV lines. The fingerprints are
 //! CRC-32s: they catch parts of another sweep or a damaged file, not a forger.
+//!
+//! A merge is four checks, each naming the part and the rule, before anything is written:
+//! [`read_part`] (each part alone: a bounded regular file, its header, its CRC, exactly shard
+//! K's rows), [`check_parts`] (together: one version, one N, one scenario and grid, every
+//! shard once), [`check_rebuilt`] (against the grid rebuilt from their command: the scenario
+//! unchanged, the same grid and columns) and [`Merged::new`] (every row is the line the
+//! unsharded sweep writes for its variant, rebuilt from the grid and the row's own cells).
 
 use super::sweep::{csv_header, csv_row, headline_figures};
 use crate::analysis::FigureId;
