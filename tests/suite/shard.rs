@@ -312,14 +312,14 @@ fn a_missing_or_doubled_shard_is_refused() {
     std::fs::remove_dir_all(&dir).ok();
 }
 
-/// A part of another grid (another `--vary`, another `--seed`, another `--set`, another
-/// engine) renamed to pass for a shard of this one is refused by its fingerprint, naming it.
+/// A part of another grid (another `--vary`, `--set`, `--engine` or `--replay`) renamed to
+/// pass for a shard of this one is refused by its fingerprint, naming it.
 #[test]
 fn a_part_of_another_grid_is_refused_even_when_renamed() {
     let dir = scratch("another");
     let parts = three_parts(&dir.join("parts"));
     let out = dir.join("merged");
-    let others: [(&str, Vec<&str>, &[&str]); 3] = [
+    let others: [(&str, Vec<&str>, &[&str]); 4] = [
         (
             "vary",
             vec![
@@ -332,6 +332,7 @@ fn a_part_of_another_grid_is_refused_even_when_renamed() {
         ),
         ("set", GRID.to_vec(), &["--set", "object.mass=501"]),
         ("engine", GRID.to_vec(), &["--engine", "none"]),
+        ("replay", GRID.to_vec(), &["--replay"]),
     ];
     for (what, grid, extra) in others {
         let other_dir = dir.join(format!("other-{what}"));
