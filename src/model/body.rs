@@ -173,8 +173,24 @@ fn validate_visuals(body: &Body) -> Result<(), (&'static str, String)> {
     Ok(())
 }
 
-/// Checks that an inertia tensor is physically possible; returns the broken rule in words.
+/// Checks that an inertia tensor is physically possible for a body of the model (positive
+/// definite, see [`validate_body`]); returns the broken rule in words.
 pub fn validate_inertia(i: &Matrix3<f64>) -> Result<(), String> {
+    check_inertia(i, false)
+}
+
+/// Checks that an inertia tensor is physically possible for a part of a body: positive
+/// semi-definite (a point mass has a zero tensor, a thin rod one zero principal moment), with
+/// the bounds, symmetry and triangle inequality of [`validate_inertia`]. A URDF link is such a
+/// part: one on a fixed joint is merged into the body it hangs on, and the merged body must be
+/// positive definite. A principal moment down to `-1e-12` of the tensor's largest entry counts
+/// as zero: the eigen-decomposition is backward stable to about 1e-15 of that size, so a
+/// tensor written as a point mass's or a rod's is never refused for its round-off.
+pub fn validate_part_inertia(i: &Matrix3<f64>) -> Result<(), String> {
+    check_inertia(i, true)
+}
+
+fn check_inertia(i: &Matrix3<f64>, semidefinite: bool) -> Result<(), String> {
     if !i.iter().all(|x| x.is_finite()) {
         return Err("inertia must be finite".into());
     }
@@ -186,9 +202,19 @@ pub fn validate_inertia(i: &Matrix3<f64>) -> Result<(), String> {
         return Err("inertia must be symmetric".into());
     }
     let eig = SymmetricEigen::new(0.5 * (i + i.transpose())).eigenvalues;
-    if eig.iter().any(|&l| l <= 0.0) {
+    if semidefinite {
+        if eig.iter().any(|&l| l < -1e-12 * scale) {
+            return Err(format!(
+                "inertia must be positive semi-definite, principal moments are ({:.6e}, {:.6e}, \
+                 {:.6e}) kg m^2",
+                eig[0], eig[1], eig[2]
+            ));
+        }
+    } else if eig.iter().any(|&l| l <= 0.0) {
         return Err(format!(
-            "inertia must be positive definite, principal moments are ({:.6}, {:.6}, {:.6}) kg m^2",
+            "inertia must be positive definite, principal moments are ({:.6}, {:.6}, {:.6}) kg m^2 \
+             (a point mass or a thin rod is physical as a part merged into a body by a fixed \
+             joint, not as a body of its own)",
             eig[0], eig[1], eig[2]
         ));
     }

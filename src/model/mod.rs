@@ -19,7 +19,9 @@ mod error;
 mod joint;
 pub mod limits;
 
-pub use body::{mesh_media_type, validate_body, validate_inertia, Body, Shape, Visual};
+pub use body::{
+    mesh_media_type, validate_body, validate_inertia, validate_part_inertia, Body, Shape, Visual,
+};
 pub use error::{At, ModelError};
 pub use joint::{Joint, JointKind};
 

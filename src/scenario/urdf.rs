@@ -55,7 +55,7 @@
 //! dropped with a warning, since freefloat's free-floating base is implicit.
 
 use super::read::MESH_MAX_BYTES;
-use crate::model::{mesh_media_type, validate_inertia, Body, Joint, JointKind, Shape, Visual};
+use crate::model::{mesh_media_type, validate_part_inertia, Body, Joint, JointKind, Shape, Visual};
 use nalgebra::{Isometry3, Matrix3, Translation3, Unit, UnitQuaternion, Vector3};
 use std::collections::{BTreeMap, HashMap};
 use std::path::{Path, PathBuf};
@@ -544,9 +544,11 @@ impl Tree {
     }
 }
 
-/// Checks a link's `<inertial>`: finite, mass >= 0, and either massive with a positive definite
-/// tensor obeying the triangle inequality (the model's `validate_inertia`, the same
-/// tolerances) or massless. A massless link's tensor is not read ([`link_inertia`]): one that
+/// Checks a link's `<inertial>`: finite, mass >= 0, and either massive with a positive
+/// semi-definite tensor obeying the triangle inequality (the model's `validate_part_inertia`:
+/// a point mass, such as Baxter's 0.1 g grippers with an all-zero tensor, or a thin rod, is
+/// physical; the body a link ends up in, merged across fixed joints, must still be positive
+/// definite, which the model checks) or massless. A massless link's tensor is not read ([`link_inertia`]): one that
 /// is not zero (pybullet's fixed-base convention, a frame's placeholder) is a warning.
 fn check_link(
     link: &urdf_rs::Link,
@@ -585,7 +587,7 @@ fn check_link(
             ));
         }
     } else {
-        validate_inertia(&i).map_err(|rule| err(format!("<inertial><inertia>: {rule}")))?;
+        validate_part_inertia(&i).map_err(|rule| err(format!("<inertial><inertia>: {rule}")))?;
     }
     for (k, v) in link.visual.iter().enumerate() {
         if !pose_is_finite(&v.origin) {

@@ -1679,3 +1679,125 @@ fn urdf_visuals_reach_the_log_capsules_drawn_meshes_embedded_once() {
     assert!((gap - 0.2).abs() < 1e-12);
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// A `<link>` with the given inertial: origin, mass and the full tensor.
+fn inertial_link(name: &str, c: &Vector3<f64>, m: f64, i: &Matrix3<f64>) -> String {
+    format!(
+        r#"<link name="{name}"><inertial><origin xyz="{} {} {}"/><mass value="{m:e}"/>
+           <inertia ixx="{:e}" ixy="{:e}" ixz="{:e}" iyy="{:e}" iyz="{:e}" izz="{:e}"/></inertial></link>"#,
+        c.x,
+        c.y,
+        c.z,
+        i[(0, 0)],
+        i[(0, 1)],
+        i[(0, 2)],
+        i[(1, 1)],
+        i[(1, 2)],
+        i[(2, 2)]
+    )
+}
+
+/// Point masses and rods are physical (issue 21 item 2): Baxter's 0.1 g grippers with an
+/// all-zero `<inertia>` were refused as "not positive definite". Now a link's tensor need only
+/// be positive semi-definite. Checked on a 3-D case: a 0.1 g point mass on a fixed joint under
+/// `b` (joint turned by rpy (0.3, 0.2, 0.1)) and a 2 kg thin rod, `diag(0, 0.5, 0.5)`, on a
+/// fixed joint under `a` turned by rpy (0.4, -0.3, 0.7) (so its zero axis is no axis of `a`)
+/// load, and give exactly the bodies of the same robot with both merged by hand into their
+/// parents (the test's own parallel-axis sum, the rod's tensor turned into `a`'s axes): mass,
+/// centre of mass and inertia within 1e-12 (round-off of sums of a few terms of order 1). A
+/// point mass as a body of its own (on a movable joint) stays refused, since a body must be
+/// positive definite, and a tensor with a negative principal moment is refused as before.
+#[test]
+fn point_masses_and_rods_merge_as_parts_of_a_body() {
+    let dir = scratch("psd");
+    let e = Matrix3::identity();
+    let shift = |m: f64, d: Vector3<f64>| (e * d.norm_squared() - d * d.transpose()) * m;
+    // Link b: 1 kg at (0, 0, 0.1), 0.1 E; the point mass at p in b's frame.
+    let (mb, cb, ib) = (1.0, Vector3::new(0.0, 0.0, 0.1), e * 0.1);
+    let (mg, p) = (1e-4, Vector3::new(0.1, 0.2, 0.3));
+    // Link a: the same as b; the rod at t, its frame turned by r, its centre 0.1 along its z.
+    let (ma, ca, ia) = (mb, cb, ib);
+    let r = Rotation3::from_euler_angles(0.4, -0.3, 0.7);
+    let t = Vector3::new(0.2, -0.1, 0.05);
+    let (mr, ir) = (2.0, Matrix3::from_diagonal(&Vector3::new(0.0, 0.5, 0.5)));
+    let cr = t + r * Vector3::new(0.0, 0.0, 0.1);
+    let ir_a = r.matrix() * ir * r.matrix().transpose();
+    let merged = |parts: &[(f64, Vector3<f64>, Matrix3<f64>)]| {
+        let m: f64 = parts.iter().map(|x| x.0).sum();
+        let c = parts.iter().map(|x| x.1 * x.0).sum::<Vector3<f64>>() / m;
+        let i = parts
+            .iter()
+            .map(|(mk, ck, ik)| ik + shift(*mk, ck - c))
+            .sum::<Matrix3<f64>>();
+        (m, c, i)
+    };
+    let fixed = |name: &str, parent: &str, child: &str, xyz: Vector3<f64>, rpy: [f64; 3]| {
+        format!(
+            r#"<joint name="{name}" type="fixed"><parent link="{parent}"/><child link="{child}"/>
+               <origin xyz="{} {} {}" rpy="{} {} {}"/></joint>"#,
+            xyz.x, xyz.y, xyz.z, rpy[0], rpy[1], rpy[2]
+        )
+    };
+    let mut with_parts = chain();
+    with_parts[0] = inertial_link("a", &ca, ma, &ia);
+    with_parts[1] = inertial_link("b", &cb, mb, &ib);
+    with_parts.push(inertial_link(
+        "grip",
+        &Vector3::zeros(),
+        mg,
+        &Matrix3::zeros(),
+    ));
+    with_parts.push(fixed("jg", "b", "grip", p, [0.3, 0.2, 0.1]));
+    with_parts.push(inertial_link("rod", &Vector3::new(0.0, 0.0, 0.1), mr, &ir));
+    with_parts.push(fixed("jr", "a", "rod", t, [0.4, -0.3, 0.7]));
+    let (m1, c1, i1) = merged(&[(mb, cb, ib), (mg, p, Matrix3::zeros())]);
+    let (m2, c2, i2) = merged(&[(ma, ca, ia), (mr, cr, ir_a)]);
+    let mut by_hand = chain();
+    by_hand[0] = inertial_link("a", &c2, m2, &i2);
+    by_hand[1] = inertial_link("b", &c1, m1, &i1);
+    let load = |name: &str, parts: &[String]| {
+        let d = dir.join(name);
+        std::fs::create_dir_all(&d).unwrap();
+        let path = urdf_scenario(&d, &robot(parts), "");
+        Scenario::from_file(&path, &[])
+    };
+    let a = load("parts", &with_parts).expect("point masses and rods load");
+    assert!(a.warnings.is_empty(), "{:?}", a.warnings);
+    let b = load("by_hand", &by_hand).unwrap();
+    assert_eq!(a.system.bodies.len(), b.system.bodies.len());
+    let mut worst = 0.0f64;
+    for (x, y) in a.system.bodies.iter().zip(&b.system.bodies) {
+        assert_eq!(x.name, y.name);
+        let d = [
+            (x.mass - y.mass).abs() / y.mass,
+            (x.com - y.com).norm(),
+            (x.inertia - y.inertia).norm() / y.inertia.norm(),
+        ];
+        worst = d.iter().fold(worst, |w, v| w.max(*v));
+        assert!(d.iter().all(|v| *v < 1e-12), "body {}: {d:?}", x.name);
+    }
+    println!(
+        "point mass and rod merged: worst difference from the hand merge {worst:.1e} (bound 1e-12)"
+    );
+
+    // A point mass as a body of its own: on a movable joint it is refused, by the model's rule.
+    let mut alone = chain();
+    alone[1] = inertial_link("b", &cb, mg, &Matrix3::zeros());
+    let err = load("alone", &alone).unwrap_err().to_string();
+    assert!(err.contains("positive definite"), "{err}");
+    // A negative principal moment is not physical, part or body.
+    let mut negative = chain();
+    negative.push(inertial_link(
+        "bad",
+        &Vector3::zeros(),
+        1.0,
+        &Matrix3::from_diagonal(&Vector3::new(-0.01, 0.5, 0.5)),
+    ));
+    negative.push(fixed("jb", "b", "bad", p, [0.0, 0.0, 0.0]));
+    let err = load("negative", &negative).unwrap_err().to_string();
+    assert!(
+        err.contains("positive semi-definite") && err.contains("link 'bad'"),
+        "{err}"
+    );
+    std::fs::remove_dir_all(&dir).ok();
+}
