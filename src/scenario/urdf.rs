@@ -696,12 +696,6 @@ fn check_joint(
                     ));
                 }
             }
-            if joint.mimic.is_some() {
-                warnings.push(format!(
-                    "joint '{}': <mimic> ignored, the joint is an independent coordinate",
-                    joint.name
-                ));
-            }
         }
     }
     if !pose_is_finite(&joint.origin) {
@@ -861,6 +855,34 @@ fn joint_motions(
             }
         }
         locked.insert(j, q);
+    }
+    // A mimic joint is one coordinate with the joint it follows, which freefloat does not
+    // couple: moved as an independent coordinate it would move the wrong way (coupled fingers
+    // the same way instead of opposite). Refused by name unless locked (then it is rigid, and
+    // its <mimic> says nothing).
+    for (j, joint) in robot.joints.iter().enumerate() {
+        let Some(m) = joint.mimic.as_ref() else {
+            continue;
+        };
+        if !tree.active_joint[j] || !is_movable(&joint.joint_type) || locked.contains_key(&j) {
+            continue;
+        }
+        return Err(UrdfError::new(
+            file,
+            UrdfErrorKind::UnsupportedJoint,
+            format!("joint '{}'", joint.name),
+            format!(
+                "<mimic joint=\"{}\" multiplier=\"{}\" offset=\"{}\">: a mimic joint moves with \
+                 the joint it follows, and freefloat does not couple coordinates; lock it (`lock \
+                 = {{ {} = value }}`, as a gripper's fingers are held open) or remove the \
+                 <mimic> tag to make it a coordinate of its own",
+                m.joint,
+                m.multiplier.unwrap_or(1.0),
+                m.offset.unwrap_or(0.0),
+                joint.name
+            ),
+        )
+        .about("lock"));
     }
     Ok(robot
         .joints

@@ -1801,3 +1801,33 @@ fn point_masses_and_rods_merge_as_parts_of_a_body() {
     );
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// Mimic joints (issue 21 item 6): a `<mimic>` was ignored with a warning, so coupled fingers
+/// moved the same way instead of opposite. An unlocked mimic joint is now refused naming the
+/// joint, the joint it follows and the way out (lock it); a locked one loads with no warning
+/// (it is rigid), whatever its multiplier.
+#[test]
+fn mimic_joints_are_refused_unless_locked() {
+    let dir = scratch("mimic");
+    let mut parts = chain();
+    parts[3] = joint("j1", "prismatic", "a", "b");
+    parts[4] = joint("j2", "prismatic", "b", "c").replace(
+        "</joint>",
+        r#"<mimic joint="j1" multiplier="-1" offset="0"/></joint>"#,
+    );
+    let path = urdf_scenario(&dir, &robot(&parts), "");
+    let err = Scenario::from_file(&path, &[]).unwrap_err().to_string();
+    println!("{err}");
+    assert!(
+        err.contains("joint 'j2'")
+            && err.contains("<mimic joint=\"j1\" multiplier=\"-1\"")
+            && err.contains("lock"),
+        "{err}"
+    );
+    let path = urdf_scenario(&dir, &robot(&parts), "lock = { j2 = 0.01 }");
+    let sc = Scenario::from_file(&path, &["controller.damping=0.01".to_string()]).unwrap();
+    assert!(sc.warnings.is_empty(), "{:?}", sc.warnings);
+    let cols: Vec<&str> = sc.system.joints.iter().map(|j| j.name.as_str()).collect();
+    assert_eq!(cols, ["r/j1"]);
+    std::fs::remove_dir_all(&dir).ok();
+}
