@@ -118,6 +118,15 @@ pub fn validate_body(body: &Body) -> Result<(), (&'static str, String)> {
         }
         return validate_visuals(body);
     }
+    if body.mass == 0.0 {
+        return Err((
+            "mass",
+            "a body with rotational inertia needs mass > 0 kg (a URDF link with <mass> 0 and its \
+             <inertia> kept by placeholder_inertia = \"keep\" must merge into a body with mass; \
+             \"drop\" reads it as massless)"
+                .into(),
+        ));
+    }
     if !body.mass.is_finite() || body.mass <= 0.0 {
         return Err((
             "mass",

@@ -131,6 +131,7 @@ fn import_robot(
         grasp_link,
         lock: robot.lock.clone(),
         angles: robot.angles_deg.clone(),
+        placeholder_inertia: robot.placeholder_inertia.unwrap_or_default(),
     };
     let imported = urdf::import(&text, &file, &opts).map_err(|e| {
         let field = match e.option {

@@ -217,6 +217,11 @@ pub struct RawRobot {
     /// become fixed joints and own no coordinate (URDF robots).
     #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
     pub lock: BTreeMap<String, f64>,
+    /// How a link with `<mass value="0">` and a non-zero `<inertia>` is read: `"drop"` (the
+    /// default: massless, its tensor dropped with a warning) or `"keep"` (its tensor added to
+    /// the body it merges into, as Pinocchio reads it) (URDF robots).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub placeholder_inertia: Option<super::urdf::PlaceholderInertia>,
 }
 
 /// The task (Section 5.2): a rest-to-rest rotation of the task body with its interest point

@@ -149,6 +149,23 @@ pub struct ImportOptions {
     /// Initial values of movable joints, by URDF joint name, in user units (deg or m);
     /// joints not named start at 0.
     pub angles: BTreeMap<String, f64>,
+    /// What to do with the `<inertia>` of a link whose `<mass>` is 0 (a placeholder).
+    pub placeholder_inertia: PlaceholderInertia,
+}
+
+/// How a link with `<mass value="0">` and a non-zero `<inertia>` (a fixed-base or placeholder
+/// convention) is read: the scenario's `placeholder_inertia` of a URDF robot.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, serde::Deserialize, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum PlaceholderInertia {
+    /// As a massless link, its tensor dropped with a warning (the default: a body without
+    /// mass has no rotational inertia).
+    #[default]
+    Drop,
+    /// Its tensor kept, a rotational inertia with no mass added to the body it merges into,
+    /// as Pinocchio reads it (no parallel-axis term: with no mass there is none). It must be
+    /// positive semi-definite; a body left with such a tensor and no mass is refused.
+    Keep,
 }
 
 impl ImportOptions {
@@ -243,7 +260,12 @@ pub fn import(
             .about("grasp_link")
         })?;
     for &l in &tree.order {
-        check_link(&robot.links[l], file, &mut warnings)?;
+        check_link(
+            &robot.links[l],
+            file,
+            opts.placeholder_inertia,
+            &mut warnings,
+        )?;
     }
     for j in (0..robot.joints.len()).filter(|&j| tree.active_joint[j]) {
         check_joint(&robot.joints[j], file, &mut warnings)?;
@@ -270,6 +292,7 @@ pub fn import(
         file,
         name,
         warnings,
+        placeholder: opts.placeholder_inertia,
     }
     .build(grasp, opts)
 }
@@ -553,6 +576,7 @@ impl Tree {
 fn check_link(
     link: &urdf_rs::Link,
     file: &Path,
+    placeholder: PlaceholderInertia,
     warnings: &mut Vec<String>,
 ) -> Result<(), UrdfError> {
     let err = |rule: String| {
@@ -578,13 +602,17 @@ fn check_link(
         return Err(err("<inertial><inertia> must be finite".into()));
     }
     if m == 0.0 {
-        if i != Matrix3::zeros() {
+        if i != Matrix3::zeros() && placeholder == PlaceholderInertia::Drop {
             warnings.push(format!(
                 "link '{}': <mass> is 0 but <inertia> is not zero (a fixed-base or placeholder \
                  convention): read as a massless link, its inertia dropped (a body without mass \
-                 has none); give it a mass if it is a body",
+                 has none; placeholder_inertia = \"keep\" keeps it, as Pinocchio does); give it \
+                 a mass if it is a body",
                 link.name
             ));
+        } else if i != Matrix3::zeros() {
+            validate_part_inertia(&i)
+                .map_err(|rule| err(format!("<inertial><inertia> (kept): {rule}")))?;
         }
     } else {
         validate_part_inertia(&i).map_err(|rule| err(format!("<inertial><inertia>: {rule}")))?;
@@ -933,6 +961,7 @@ struct Builder<'a> {
     file: &'a Path,
     name: String,
     warnings: Vec<String>,
+    placeholder: PlaceholderInertia,
 }
 
 impl Builder<'_> {
@@ -1122,12 +1151,17 @@ impl Builder<'_> {
         let robot = self.robot;
         let mut parts = Vec::with_capacity(group.links.len());
         let mut visuals = Vec::new();
+        // Placeholder tensors kept: rotational inertia with no mass, the same about any point.
+        let mut kept = Matrix3::zeros();
         for &l in &group.links {
             let link = &robot.links[l];
             let x = in_body[l];
             let inertial = &link.inertial;
             let frame = x * pose_isometry(&inertial.origin);
             let r = frame.rotation.to_rotation_matrix();
+            if inertial.mass.value == 0.0 && self.placeholder == PlaceholderInertia::Keep {
+                kept += r.matrix() * inertia_matrix(&inertial.inertia) * r.matrix().transpose();
+            }
             parts.push((
                 inertial.mass.value,
                 frame.translation.vector,
@@ -1142,7 +1176,11 @@ impl Builder<'_> {
                 }
             }
         }
-        let (mass, com, inertia) = combine(&parts);
+        let (mass, com, mut inertia) = combine(&parts);
+        if kept != Matrix3::zeros() {
+            inertia += kept;
+            inertia = 0.5 * (inertia + inertia.transpose());
+        }
         Body {
             name: format!("{}/{}", self.name, robot.links[group.rep].name),
             mass,

@@ -93,6 +93,7 @@ fn urdf_entries(scenario: &Path) -> Vec<UrdfEntry> {
                     grasp_link: r["grasp_link"].as_str().unwrap().to_string(),
                     lock: map(r.get("lock")),
                     angles: map(r.get("angles_deg")),
+                    ..Default::default()
                 },
                 grasp: Isometry3::from_parts(
                     Translation3::new(p[0], p[1], p[2]),
@@ -1829,5 +1830,74 @@ fn mimic_joints_are_refused_unless_locked() {
     assert!(sc.warnings.is_empty(), "{:?}", sc.warnings);
     let cols: Vec<&str> = sc.system.joints.iter().map(|j| j.name.as_str()).collect();
     assert_eq!(cols, ["r/j1"]);
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+/// `placeholder_inertia` (issue 21 item 4): a link with `<mass>` 0 and a non-zero `<inertia>`
+/// (here `diag(0.1, 0.2, 0.2)` on a fixed joint under `b`, turned by rpy (0.5, 0.3, -0.2)) is
+/// by default read as massless, its tensor dropped with a warning; with `"keep"` its tensor,
+/// turned into `b`'s axes, is added to `b`'s, with no parallel-axis term (no mass) and no
+/// warning, as Pinocchio reads it: checked to 1e-15 (one rotation and one sum of order-1
+/// entries). A kept placeholder that is a body of its own (on a moving joint) is refused:
+/// a body with rotational inertia needs mass.
+#[test]
+fn placeholder_inertia_is_dropped_or_kept_as_asked() {
+    let dir = scratch("placeholder");
+    let tensor = Matrix3::from_diagonal(&Vector3::new(0.1, 0.2, 0.2));
+    let rpy = [0.5, 0.3, -0.2];
+    let mut parts = chain();
+    parts.push(inertial_link(
+        "ph",
+        &Vector3::new(0.3, 0.0, 0.0),
+        0.0,
+        &tensor,
+    ));
+    parts.push(format!(
+        r#"<joint name="jp" type="fixed"><parent link="b"/><child link="ph"/>
+           <origin xyz="0.1 0.2 0.3" rpy="{} {} {}"/></joint>"#,
+        rpy[0], rpy[1], rpy[2]
+    ));
+    let b_inertia = |extra: &str| {
+        let path = urdf_scenario(&dir, &robot(&parts), extra);
+        let sc = Scenario::from_file(&path, &[]).unwrap();
+        let b = sc.system.body_index("r/b").unwrap();
+        (sc.system.bodies[b].inertia, sc.warnings)
+    };
+    let (dropped, w) = b_inertia("");
+    assert_eq!(w.len(), 1, "{w:?}");
+    assert!(w[0].contains("link 'ph'") && w[0].contains("placeholder_inertia"));
+    assert_eq!(
+        dropped,
+        Matrix3::identity() * 0.1,
+        "b's own tensor, untouched"
+    );
+    let (kept, w) = b_inertia(r#"placeholder_inertia = "keep""#);
+    assert!(w.is_empty(), "{w:?}");
+    let r = Rotation3::from_euler_angles(rpy[0], rpy[1], rpy[2]);
+    let want = Matrix3::identity() * 0.1 + r.matrix() * tensor * r.matrix().transpose();
+    let d = (kept - want).norm();
+    println!("kept placeholder: |I_b - (I_b0 + R I_p R^T)| = {d:.1e} (bound 1e-15)");
+    assert!(d < 1e-15, "{kept} vs {want}");
+    // A kept placeholder as a body of its own: on the moving joint j2.
+    let mut alone = chain();
+    alone[2] = inertial_link("c", &Vector3::zeros(), 0.0, &tensor);
+    alone.push(link("d"));
+    alone.push(joint("j3", "revolute", "c", "d"));
+    let path = urdf_scenario(&dir, &robot(&alone), r#"placeholder_inertia = "keep""#);
+    let text = std::fs::read_to_string(&path)
+        .unwrap()
+        .replace("grasp_link = \"c\"", "grasp_link = \"d\"");
+    std::fs::write(&path, text).unwrap();
+    let err = Scenario::from_file(&path, &[]).unwrap_err().to_string();
+    assert!(
+        err.contains("needs mass") && err.contains("link 'c'"),
+        "{err}"
+    );
+    let bad = urdf_scenario(&dir, &robot(&parts), r#"placeholder_inertia = "maybe""#);
+    let err = Scenario::from_file(&bad, &[]).unwrap_err().to_string();
+    assert!(
+        err.contains("placeholder_inertia") || err.contains("maybe"),
+        "{err}"
+    );
     std::fs::remove_dir_all(&dir).ok();
 }
