@@ -137,12 +137,23 @@ pub fn check(args: CheckArgs, bless: bool) -> Result<Outcome> {
     bar.finish_and_clear();
     let mut worst = baseline::Outcome::Holds;
     let mut blessed = Vec::new();
+    // Per plant this binary was built without: stored rows skipped over every baseline.
+    let mut not_checked: Vec<(String, usize, &str)> = Vec::new();
     for (i, ((spec, sc, path, stored), report)) in work.iter().zip(reports).enumerate() {
         let report = report?;
         if bless {
-            let fresh = baseline::baseline_of(&report, &tolerances);
+            let mut fresh = baseline::baseline_of(&report, &tolerances);
             match stored {
                 Some(old) => {
+                    for k in baseline::keep_not_built(&mut fresh, old, &report) {
+                        say!(
+                            "{}: {}: {} stored rows kept as they were, not run: {}",
+                            sc.name,
+                            k.plant,
+                            k.rows,
+                            k.why
+                        );
+                    }
                     let rows = baseline::check(old, &report, &tolerances);
                     let moved: Vec<_> = rows
                         .into_iter()
@@ -170,6 +181,12 @@ pub fn check(args: CheckArgs, bless: bool) -> Result<Outcome> {
             continue;
         };
         let rows = baseline::check(stored, &report, &tolerances);
+        for k in baseline::not_built(stored, &report) {
+            match not_checked.iter_mut().find(|(p, _, _)| *p == k.plant) {
+                Some(entry) => entry.1 += k.rows,
+                None => not_checked.push((k.plant, k.rows, k.why)),
+            }
+        }
         let outcome = baseline::outcome(&rows);
         say!(
             "{} ({}) against {}: {}",
@@ -185,6 +202,9 @@ pub fn check(args: CheckArgs, bless: bool) -> Result<Outcome> {
         say_raw!("{}", baseline::table(&rows, width()));
         say!();
         worst = worst.max(outcome);
+    }
+    for (plant, rows, why) in &not_checked {
+        say!("{plant}: {rows} stored rows not checked: {why}");
     }
     if bless {
         if interrupted() {

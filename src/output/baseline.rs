@@ -11,6 +11,7 @@
 use super::report::{fmt_num, Report};
 use super::table::{Align, Table};
 use crate::analysis::{FigureId, Sense};
+use crate::plant::registry;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -244,7 +245,69 @@ pub struct Row {
     pub verdict: Verdict,
 }
 
-/// Compares `report` against `baseline` figure by figure.
+/// The stored rows of a plant this binary was built without: not checked, and kept verbatim by
+/// a blessing (a build without the `mujoco` feature must neither fail on nor drop them).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct NotBuilt {
+    /// The plant.
+    pub plant: String,
+    /// How many stored figures of it were not checked.
+    pub rows: usize,
+    /// Why the plant is not in this build (the registry's reason).
+    pub why: &'static str,
+}
+
+/// Whether the stored rows of `plant` are left alone: the report does not carry the plant and
+/// the registry names it as left out of this build. A plant that is neither built nor known is
+/// not skipped: its rows are [`Verdict::Missing`].
+fn skipped(plant: &str, report: &Report) -> Option<&'static str> {
+    if report.plant(plant).is_some() {
+        return None;
+    }
+    registry::not_built(plant)
+}
+
+/// The plants of `baseline` whose rows [`check`] skips because this binary was built without
+/// them, with the number of stored rows of each.
+pub fn not_built(baseline: &Baseline, report: &Report) -> Vec<NotBuilt> {
+    baseline
+        .plants
+        .iter()
+        .filter_map(|(plant, figs)| {
+            skipped(plant, report).map(|why| NotBuilt {
+                plant: plant.clone(),
+                rows: figs.len(),
+                why,
+            })
+        })
+        .collect()
+}
+
+/// Copies into `fresh` (a blessing's new baseline) the rows of every plant of `old` that this
+/// binary was built without, verbatim, with the plant's entry of `settings.plants`; returns
+/// what was kept. The other plants' rows are `fresh`'s own.
+pub fn keep_not_built(fresh: &mut Baseline, old: &Baseline, report: &Report) -> Vec<NotBuilt> {
+    let kept = not_built(old, report);
+    for k in &kept {
+        fresh
+            .plants
+            .insert(k.plant.clone(), old.plants[&k.plant].clone());
+        let stored = old.settings.get("plants").and_then(|p| p.get(&k.plant));
+        if let (Some(stored), Some(plants)) = (
+            stored,
+            fresh
+                .settings
+                .get_mut("plants")
+                .and_then(|p| p.as_object_mut()),
+        ) {
+            plants.insert(k.plant.clone(), stored.clone());
+        }
+    }
+    kept
+}
+
+/// Compares `report` against `baseline` figure by figure. The stored rows of a plant this
+/// binary was built without are skipped ([`not_built`] lists them).
 pub fn check(baseline: &Baseline, report: &Report, tolerances: &Tolerances) -> Vec<Row> {
     let mut rows = Vec::new();
     let now: BTreeMap<&str, BTreeMap<&str, (f64, &str)>> = report
@@ -258,6 +321,9 @@ pub fn check(baseline: &Baseline, report: &Report, tolerances: &Tolerances) -> V
         })
         .collect();
     for (plant, figs) in &baseline.plants {
+        if skipped(plant, report).is_some() {
+            continue;
+        }
         for (name, stored) in figs {
             let tol = tolerances
                 .get(&baseline.scenario, plant, name)

@@ -27,7 +27,7 @@ pub static PLANTS: [&PlantKind; 4] = [
 #[cfg(not(feature = "mujoco"))]
 pub static NOT_BUILT: [(&str, &str); 1] = [(
     "mujoco",
-    "not built: this binary was built without the cargo feature `mujoco` (scripts/mujoco.sh)",
+    "this binary was built without the `mujoco` feature (bash scripts/mujoco.sh)",
 )];
 
 /// Engines this build leaves out, with why (none: every engine is built).
