@@ -188,6 +188,7 @@ pub fn convergence(sc: &Scenario, runs: &ConvergenceRuns, target: f64) -> Conver
         .map(|l| {
             let a = analyze(
                 sys,
+                &sc.control.task,
                 sc.control.space,
                 &runs.reference,
                 &l.engine,

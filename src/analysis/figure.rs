@@ -95,6 +95,8 @@ figures! {
         "the GJM prediction error's median with J* at the start-of-sample configuration";
     ProbedJacobianErrorMax = "probed_jacobian_error_max", "1", Lower, true,
         "unit rate on each joint alone for one sample from rest: |twist - J* qdot| / |J* qdot|, largest";
+    ModelJacobianErrorMax = "model_jacobian_error_max", "1", Lower, false,
+        "J* from the engine's own mass matrix (-M_rr^-1 M_rj, in the task frame) against the GJM's, largest entry of the difference over the GJM's largest, worst sample: the engine's model alone, no integration in it (n/a for a plant without a mass matrix)";
     FinalDivergencePosition = "final_divergence_position", "m", Lower, true,
         "distance of the object's centre of mass from the reference run's, at the end";
     FinalDivergenceAttitude = "final_divergence_attitude", "deg", Lower, true,

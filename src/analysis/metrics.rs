@@ -2,14 +2,14 @@
 //! function each. The figures of the report, the baselines, the convergence study and the
 //! per-sample values of the log all come from these functions and nothing else.
 
-use crate::algorithms::gjm::{predicted_object_twist, GjmWorkspace};
+use crate::algorithms::gjm::{gjm_into, js, predicted_object_twist, GjmWorkspace, InterestPoint};
 use crate::algorithms::kinematics::{body_twists, Kinematics};
 use crate::algorithms::momentum::{momentum_scale, system_com};
 use crate::model::System;
 use crate::plant::Readings;
 use crate::se3;
 use crate::state::{Momentum, State};
-use nalgebra::{DVector, Point3, Vector3, Vector6};
+use nalgebra::{DVector, Matrix6xX, Point3, Vector3, Vector6};
 
 /// The GJM prediction error of one reading, before normalisation: `|twist - J* qdot|` with
 /// `J*` (the object map of Eq. 4) at the configuration `kin` and the plant's own joint rates,
@@ -24,6 +24,34 @@ pub fn gjm_error(
         .unwrap_or_else(|_| Vector6::from_element(f64::NAN));
     let actual = r.object_twist.to_vector();
     ((actual - pred).norm(), actual.norm())
+}
+
+/// The engine's own model against the GJM at one configuration `kin`, no integration in it:
+/// `J*` from the engine's object map `engine` (`-M_rr^-1 M_rj` from its mass matrix, see
+/// [`Plant::model_object_map`](crate::plant::Plant::model_object_map)) mapped to the task
+/// frame of `task`, against the GJM's `J*` (Eqs. 5 and 7), in the task's `rows`: the largest
+/// entry of the difference over the largest entry of the GJM's `J*`. Both share the
+/// fixed-base part of `J*` (the joints between the object and the task body), so the
+/// difference is `J_s (engine - (-H_s^-1 H_m))` (Eq. 2), computed so. `jstar` is scratch space
+/// (6 x n). NaN where the GJM cannot be evaluated.
+pub fn model_jacobian_error(
+    sys: &System,
+    kin: &Kinematics,
+    task: &InterestPoint,
+    rows: &[usize],
+    engine: &Matrix6xX<f64>,
+    ws: &mut GjmWorkspace,
+    jstar: &mut Matrix6xX<f64>,
+) -> f64 {
+    if gjm_into(sys, kin, task, ws, jstar).is_err() || engine.ncols() != jstar.ncols() {
+        return f64::NAN;
+    }
+    let diff = js(&task.world(kin), &kin.com[0]) * (engine - ws.map());
+    let largest = |m: &Matrix6xX<f64>| rows.iter().map(|&r| m.row(r).amax()).fold(0.0, f64::max);
+    if diff.iter().any(|x| x.is_nan()) {
+        return f64::NAN;
+    }
+    relative(largest(&diff), largest(jstar))
 }
 
 /// The floor under the relative GJM prediction error's denominator: 1% of the run's peak

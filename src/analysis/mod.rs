@@ -22,6 +22,15 @@ pub fn analyze_job(sc: &Scenario, job: &Job) -> Vec<PlantAnalysis> {
     job.trajectories
         .iter()
         .zip(&job.matched)
-        .map(|(t, m)| analyze(&sc.system, sc.control.space, reference, t, m.as_ref()))
+        .map(|(t, m)| {
+            analyze(
+                &sc.system,
+                &sc.control.task,
+                sc.control.space,
+                reference,
+                t,
+                m.as_ref(),
+            )
+        })
         .collect()
 }

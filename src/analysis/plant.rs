@@ -4,11 +4,11 @@
 
 use super::figure::{FigureId as F, Figures};
 use super::metrics::{
-    gjm_error, gjm_floor, gjm_relative, momentum_reading, motor_tracking, probe_error, relative,
-    Divergence, MomentumReading,
+    gjm_error, gjm_floor, gjm_relative, model_jacobian_error, momentum_reading, motor_tracking,
+    probe_error, relative, Divergence, MomentumReading,
 };
 use super::stats::Stats;
-use crate::algorithms::gjm::GjmWorkspace;
+use crate::algorithms::gjm::{GjmWorkspace, InterestPoint};
 use crate::algorithms::kinematics::{forward_kinematics, Kinematics};
 use crate::algorithms::momentum::system_com;
 use crate::control::TaskSpace;
@@ -66,6 +66,9 @@ pub struct Series {
     pub divergence: Vec<Divergence>,
     /// Displacement of the system's centre of mass from its start at each sample \[m\].
     pub com_drift: Vec<f64>,
+    /// The engine's own model against the GJM at each sample
+    /// ([`model_jacobian_error`]); empty for a plant without a mass matrix of its own.
+    pub model_jacobian: Vec<f64>,
 }
 
 /// The error budget of an engine run: its final divergence from the reference run split into
@@ -143,15 +146,18 @@ pub struct PlantAnalysis {
 }
 
 /// Analyses `traj` against `reference` (the reference plant's run under the same drive), with
-/// its error budget from `matched` (none for the reference itself).
+/// its error budget from `matched` (none for the reference itself); `task` and `space` are the
+/// controller's task frame and rows.
 pub fn analyze(
     sys: &System,
+    task: &InterestPoint,
     space: TaskSpace,
     reference: &Trajectory,
     traj: &Trajectory,
     matched: Option<&MatchedRuns>,
 ) -> PlantAnalysis {
-    let series = series(sys, reference, traj);
+    let mut series = series(sys, reference, traj);
+    series.model_jacobian = model_jacobian_errors(sys, task, space, traj);
     let probes = probe_errors(sys, traj);
     let budget = matched
         .map(|m| Budget::of(sys, reference, traj, m))
@@ -209,7 +215,36 @@ pub fn series(sys: &System, reference: &Trajectory, traj: &Trajectory) -> Series
         joint_slip: slip,
         divergence,
         com_drift,
+        model_jacobian: Vec::new(),
     }
+}
+
+/// [`model_jacobian_error`] at every sample of `traj` that carries the engine's object map.
+pub fn model_jacobian_errors(
+    sys: &System,
+    task: &InterestPoint,
+    space: TaskSpace,
+    traj: &Trajectory,
+) -> Vec<f64> {
+    let mut ws = GjmWorkspace::new(sys);
+    let mut kin = Kinematics::new(sys);
+    let mut jstar = nalgebra::Matrix6xX::zeros(sys.dof());
+    traj.samples
+        .iter()
+        .filter_map(|s| {
+            let engine = s.model_map.as_ref()?;
+            forward_kinematics(sys, &s.state, &mut kin);
+            Some(model_jacobian_error(
+                sys,
+                &kin,
+                task,
+                space.rows(),
+                engine,
+                &mut ws,
+                &mut jstar,
+            ))
+        })
+        .collect()
 }
 
 /// Probed-Jacobian error of every probe in `traj`: `(sample, joint, relative error)`.
@@ -291,6 +326,13 @@ pub fn figures(
         Stats::of(&series.gjm_start.relative).median,
     );
     f.set(F::ProbedJacobianErrorMax, max(probes.iter().map(|x| x.2)));
+    // The engine's own model: only for a plant with a mass matrix of its own (n/a otherwise).
+    if !series.model_jacobian.is_empty() {
+        f.set(
+            F::ModelJacobianErrorMax,
+            Stats::of(&series.model_jacobian).max,
+        );
+    }
 
     // Divergence from the reference run.
     let d = &series.divergence;

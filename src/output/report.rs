@@ -2,7 +2,7 @@
 //! (`plants.<plant>.<figure>.value` and `.unit`) and as a terminal table.
 
 use super::table::{Align, Table};
-use crate::analysis::{Figures, PlantAnalysis};
+use crate::analysis::{Figures, PlantAnalysis, FIGURES};
 use crate::run::Job;
 use crate::scenario::Scenario;
 
@@ -70,8 +70,9 @@ impl Report {
         })
     }
 
-    /// A plain-text table in at most `width` columns: one row per figure, one column per
-    /// plant.
+    /// A plain-text table in at most `width` columns: one row per figure some plant has, in
+    /// registry order, one column per plant; `n/a` where a plant has no such figure (e.g. the
+    /// engine's mass-matrix J* of a plant without a mass matrix).
     pub fn table(&self, width: usize) -> String {
         let mut t = Table::new(
             ["figure", "unit"]
@@ -80,15 +81,19 @@ impl Report {
                 .chain(self.plants.iter().map(|(n, _)| n.clone())),
         )
         .align(1, Align::Left);
-        if let Some((_, first)) = self.plants.first() {
-            for (def, _) in first.iter() {
-                let values = self.plants.iter().map(|(_, f)| fmt_num(f.value(def.id)));
-                t.row(
-                    [def.name.to_string(), def.unit.to_string()]
-                        .into_iter()
-                        .chain(values),
-                );
+        for def in FIGURES {
+            if self.plants.iter().all(|(_, f)| f.get(def.id).is_none()) {
+                continue;
             }
+            let values = self
+                .plants
+                .iter()
+                .map(|(_, f)| f.get(def.id).map_or_else(|| "n/a".to_string(), fmt_num));
+            t.row(
+                [def.name.to_string(), def.unit.to_string()]
+                    .into_iter()
+                    .chain(values),
+            );
         }
         t.render(width)
     }

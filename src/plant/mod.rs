@@ -16,7 +16,7 @@ pub use kind::{PlantKind, PlantSettings, Role};
 use crate::algorithms::NumericError;
 use crate::model::System;
 use crate::state::{Momentum, State, Twist};
-use nalgebra::DVector;
+use nalgebra::{DVector, Matrix6xX};
 
 /// Why a plant could not be built or could not advance.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -128,6 +128,16 @@ pub trait Plant: Send {
     /// current configuration, computed on a copy (the plant itself is untouched). `None` for a
     /// plant that cannot be copied.
     fn probe(&self, _joint: usize, _rate: f64, _dt: f64) -> Option<Result<Probe, PlantError>> {
+        None
+    }
+    /// The object map of the plant's own model at the current configuration, with no
+    /// integration in it: `-M_rr^-1 M_rj` from the engine's generalized mass matrix (`r` the
+    /// object's free root, `j` the joints), each column the object's twist (centre-of-mass
+    /// velocity, angular velocity, world frame) per unit rate of one joint under zero momentum,
+    /// as [`object_map`](crate::algorithms::gjm::object_map) gives it from the model. `None`
+    /// (the default) for a plant without a generalized mass matrix of its own: the analytic
+    /// plant *is* the GJM, the impulse plant's bodies are free rigid bodies.
+    fn model_object_map(&self) -> Option<Result<Matrix6xX<f64>, PlantError>> {
         None
     }
     /// The plant's name (its kind's).

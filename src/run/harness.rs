@@ -108,6 +108,8 @@ fn run_one(
                 plant: plant.name(),
                 source,
             })?;
+        // The engine's own model at the start of the sample (no integration in it).
+        let model_map = plant.model_object_map().transpose()?;
         if probe_at.contains(&k) {
             let mut probes = Vec::new();
             for j in 0..plant.system().dof() {
@@ -142,6 +144,7 @@ fn run_one(
             commanded: c.computed.clone(),
             applied,
             sigma_min: c.sigma_min,
+            model_map,
             readings,
         });
         observe(k).map_err(|reason| RunError::Stopped { k, reason })?;

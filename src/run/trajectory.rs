@@ -3,7 +3,7 @@
 use crate::control::TaskPose;
 use crate::plant::{PlantKind, Probe, Readings};
 use crate::state::State;
-use nalgebra::DVector;
+use nalgebra::{DVector, Matrix6xX};
 
 /// One sample of one plant's run.
 #[derive(Debug, Clone)]
@@ -26,6 +26,11 @@ pub struct Sample {
     pub applied: DVector<f64>,
     /// Smallest singular value of the J* the controller used.
     pub sigma_min: f64,
+    /// The object map of the plant's own mass matrix at `t` ([`Plant::model_object_map`]);
+    /// `None` for a plant without one.
+    ///
+    /// [`Plant::model_object_map`]: crate::plant::Plant::model_object_map
+    pub model_map: Option<Matrix6xX<f64>>,
     /// Readings at the end of `[k, k+1)` (absent for the final sample, which is not advanced).
     pub readings: Option<Readings>,
 }

@@ -402,6 +402,7 @@ fn error_budget_of_the_motor_drive_is_mostly_the_drive_and_adds_up() {
     let sys = &sc.system;
     let a = freefloat::analysis::analyze(
         sys,
+        &sc.control.task,
         sc.control.space,
         &runs.reference,
         &runs.levels[0].engine,
@@ -655,4 +656,75 @@ fn a_plant_beyond_the_model_limits_stops_as_diverged() {
     let mut a = AnalyticPlant::new(&sc.system, &far, &sc.plants.analytic);
     a.apply(&rates).unwrap();
     a.advance(sc.control.period).unwrap();
+}
+
+/// The engine's own model, no integration in it (issue 19, item 3): J* from rapier's mass
+/// matrix (`-M_ff^-1 M_fj` from its body Jacobians and its mass properties) mapped to the task
+/// frame against the GJM's, at every sample of the shipped 3-D `spatial` run: the figure
+/// `model_jacobian_error_max`. Given the same robot it sits at round-off: below 1e-12 (the
+/// issue's target; measured 4.6e-15, the two sum the same composite inertias in different
+/// orders). Given another robot (one link's mass 1% off, or the robot body's inertia tensor
+/// turned by 10 degrees, in the engine's System only) it must be large: above 1e-5, seven
+/// orders above the round-off bound (measured 2.5e-4 and 4.6e-3), at the initial pose and at a
+/// second pose 0.3 rad away on every joint.
+#[test]
+fn the_mass_matrix_jstar_is_the_gjm_and_sees_a_wrong_model() {
+    use freefloat::analysis::metrics::model_jacobian_error;
+    let sc = crate::support::preset("validation/scenarios/spatial.toml", &[]);
+    let job = freefloat::run::run_job(
+        &sc,
+        &[&freefloat::plant::rapier::MULTIBODY],
+        freefloat::run::Mode::ClosedLoop,
+        |_, _| Ok(()),
+    )
+    .unwrap();
+    let a = freefloat::analysis::analyze_job(&sc, &job);
+    let e = a[1].figures.value(FigureId::ModelJacobianErrorMax);
+    println!("spatial: multibody's mass-matrix J* against the GJM over the run: {e:.3e}");
+    assert!(e < 1e-12, "{e:.3e}");
+    assert_eq!(
+        a[0].figures.get(FigureId::ModelJacobianErrorMax),
+        None,
+        "the analytic plant is the GJM: n/a"
+    );
+
+    let sys = &sc.system;
+    let mut moved = sc.initial.clone();
+    for j in 0..sys.dof() {
+        moved.q[j] += 0.3 * if j % 2 == 0 { 1.0 } else { -0.7 };
+    }
+    let link = sys
+        .body_index("robot1/link2")
+        .expect("spatial has robot1/link2");
+    let mut heavier = sys.clone();
+    heavier.bodies[link].mass *= 1.01;
+    let mut turned = sys.clone();
+    let r = nalgebra::Rotation3::from_axis_angle(&nalgebra::Vector3::z_axis(), 10f64.to_radians());
+    let big = sys
+        .body_index("robot1/body")
+        .expect("spatial has robot1/body");
+    turned.bodies[big].inertia = r * sys.bodies[big].inertia * r.transpose();
+    let mut ws = GjmWorkspace::new(sys);
+    let mut jstar = nalgebra::Matrix6xX::zeros(sys.dof());
+    for (what, engine_sys) in [
+        ("robot1/link2 1% heavier", &heavier),
+        ("robot1/body inertia turned 10 deg", &turned),
+    ] {
+        for state in [&sc.initial, &moved] {
+            let plant = MultibodyPlant::new(engine_sys, state, &sc.plants.engine).unwrap();
+            let map = plant.model_object_map().unwrap().unwrap();
+            let kin = Kinematics::of(sys, &plant.state());
+            let e = model_jacobian_error(
+                sys,
+                &kin,
+                &sc.control.task,
+                sc.control.space.rows(),
+                &map,
+                &mut ws,
+                &mut jstar,
+            );
+            println!("{what}: {e:.3e}");
+            assert!(e > 1e-5, "{what}: the figure missed a wrong model: {e:.3e}");
+        }
+    }
 }

@@ -73,7 +73,15 @@ pub fn scratch(module: &str, name: &str) -> PathBuf {
 
 /// The figures of `traj` against `reference` (the reference plant's run under the same drive).
 pub fn figures(sc: &Scenario, reference: &Trajectory, traj: &Trajectory) -> Figures {
-    analyze(&sc.system, sc.control.space, reference, traj, None).figures
+    analyze(
+        &sc.system,
+        &sc.control.task,
+        sc.control.space,
+        reference,
+        traj,
+        None,
+    )
+    .figures
 }
 
 /// The figures of a run on its own (tracking, momentum, conditioning; divergence zero).

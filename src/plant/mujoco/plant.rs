@@ -489,4 +489,8 @@ impl Plant for MujocoPlant {
         clone.data.ctrl_mut().fill(0.0);
         Some(crate::plant::run_probe(&mut clone, joint, rate, dt))
     }
+
+    fn model_object_map(&self) -> Option<Result<Matrix6xX<f64>, PlantError>> {
+        Some(self.engine_object_map())
+    }
 }

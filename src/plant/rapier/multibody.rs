@@ -39,7 +39,7 @@ use crate::algorithms::NumericError;
 use crate::model::System;
 use crate::plant::{Plant, PlantError, PlantKind, Readings, Role};
 use crate::state::{State, Twist};
-use nalgebra::{DVector, Matrix3, Matrix6, Translation3, Vector3, Vector6};
+use nalgebra::{DVector, Matrix3, Matrix6, Matrix6xX, Translation3, Vector3, Vector6};
 use rapier3d_f64::prelude::*;
 
 /// rapier's reduced-coordinate multibody.
@@ -253,13 +253,25 @@ impl MultibodyPlant {
     /// before it drops the kinematic rows, damping zeroed). rapier's own factorisation is of
     /// no use here: it lacks the `M_fj` block and is one substep old at the end of a step.
     fn free_impulse(&self, dq: &DVector<f64>) -> Result<Vector6<f64>, PlantError> {
+        Ok(self.free_impulses(std::slice::from_ref(dq))?[0])
+    }
+
+    /// [`Self::free_impulse`] for each of several joint-rate changes, with one assembly of
+    /// `M_ff` (each result the same arithmetic, bit for bit, as for that change alone).
+    fn free_impulses(&self, dqs: &[DVector<f64>]) -> Result<Vec<Vector6<f64>>, PlantError> {
         let mb = self.mb();
-        let mut dv = DVector::zeros(mb.ndofs());
-        for (j, &d) in self.dofs.iter().enumerate() {
-            dv[d] = dq[j];
-        }
+        let dvs: Vec<DVector<f64>> = dqs
+            .iter()
+            .map(|dq| {
+                let mut dv = DVector::zeros(mb.ndofs());
+                for (j, &d) in self.dofs.iter().enumerate() {
+                    dv[d] = dq[j];
+                }
+                dv
+            })
+            .collect();
         let mut mff = Matrix6::zeros();
-        let mut rhs = Vector6::zeros();
+        let mut rhs = vec![Vector6::zeros(); dvs.len()];
         for (b, &id) in self.links.iter().enumerate() {
             let (mass, _, inertia) = self.mprops[b];
             let Some(link) = mb.link(id) else { continue };
@@ -273,19 +285,59 @@ impl MultibodyPlant {
             let jf = Matrix6::from_fn(|row, c| jac[(row, self.free[c])]);
             let wjf = w * jf;
             mff += jf.transpose() * wjf;
-            let moved: Vector6<f64> = jac * &dv;
-            rhs -= wjf.transpose() * moved;
+            for (rhs, dv) in rhs.iter_mut().zip(&dvs) {
+                let moved: Vector6<f64> = jac * dv;
+                *rhs -= wjf.transpose() * moved;
+            }
         }
-        mff.cholesky()
-            .map(|c| c.solve(&rhs))
-            .ok_or(PlantError::Numeric {
-                plant: self.name(),
-                time: self.time,
-                source: NumericError::Singular {
-                    what: "the engine's M_ff",
-                    condition: f64::INFINITY,
-                },
-            })
+        let chol = mff.cholesky().ok_or(PlantError::Numeric {
+            plant: self.name(),
+            time: self.time,
+            source: NumericError::Singular {
+                what: "the engine's M_ff",
+                condition: f64::INFINITY,
+            },
+        })?;
+        Ok(rhs.iter().map(|r| chol.solve(r)).collect())
+    }
+
+    /// The object map of rapier's own mass matrix at the current configuration:
+    /// `-M_ff^-1 M_fj` (the mass matrix of [`Self::free_impulse`], from rapier's body Jacobians
+    /// and the engine's mass properties), each column the object's twist (centre-of-mass
+    /// velocity, angular velocity, world frame; through rapier's body Jacobian of the root) per
+    /// unit rate of one joint under zero momentum of the free root. No integration is in it.
+    ///
+    /// Computed on a copy brought to the configuration the plant reports ([`Plant::state`])
+    /// by rapier's own forward kinematics: after a step the link frames and body Jacobians
+    /// rapier keeps lag that configuration by round-off that grows over a run (measured on
+    /// `ror`: 6.6e-13 of J* at sample 1200, against 4e-16 after the forward kinematics), which
+    /// would blur a figure meant to sit at round-off.
+    pub fn engine_object_map(&self) -> Result<Matrix6xX<f64>, PlantError> {
+        let mut at = self.clone();
+        at.set_configuration(&self.state())?;
+        at.object_map_now()
+    }
+
+    /// [`Self::engine_object_map`] from the link frames and body Jacobians as they are.
+    fn object_map_now(&self) -> Result<Matrix6xX<f64>, PlantError> {
+        let n = self.sys.dof();
+        let units: Vec<DVector<f64>> = (0..n)
+            .map(|j| DVector::from_fn(n, |i, _| if i == j { 1.0 } else { 0.0 }))
+            .collect();
+        let dvf = self.free_impulses(&units)?;
+        let mb = self.mb();
+        let root = mb.body_jacobian(self.links[0]);
+        let mut out = Matrix6xX::zeros(n);
+        for (j, dvf) in dvf.iter().enumerate() {
+            let mut v = DVector::zeros(mb.ndofs());
+            for (i, &f) in self.free.iter().enumerate() {
+                v[f] = dvf[i];
+            }
+            v[self.dofs[j]] = 1.0;
+            let twist: Vector6<f64> = root * &v;
+            out.set_column(j, &twist);
+        }
+        Ok(out)
     }
 
     /// Moves the system to `state` (root pose and joint coordinates) with forward kinematics.
@@ -468,6 +520,10 @@ impl Plant for MultibodyPlant {
         let mut clone = self.clone();
         clone.set_velocity(&Twist::default(), &DVector::zeros(self.sys.dof()));
         Some(crate::plant::run_probe(&mut clone, joint, rate, dt))
+    }
+
+    fn model_object_map(&self) -> Option<Result<Matrix6xX<f64>, PlantError>> {
+        Some(self.engine_object_map())
     }
 }
 
