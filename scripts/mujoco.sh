@@ -10,7 +10,7 @@
 # `LD_LIBRARY_PATH`. Idempotent: a second run finds the library and skips the install.
 #
 #   scripts/mujoco.sh            install (once), then build and run the MuJoCo tests
-#   scripts/mujoco.sh --ci       also clippy with the feature (`.ci/run`)
+#   scripts/mujoco.sh --ci       also clippy and `freefloat check` with the feature (`.ci/run`)
 #   source scripts/mujoco.sh --env   only export the variables, for cargo commands of your own
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -44,4 +44,7 @@ cargo test --release --features mujoco --no-run
 cargo test --release --features mujoco --test tests -- mujoco::
 if [ "${1:-}" = "--ci" ]; then
   cargo clippy --all-targets --features mujoco -- -D warnings
+  # Every shipped scenario against its baseline with every engine, the MuJoCo rows included
+  # (the binary the feature build above linked); exit 0 only when every figure holds.
+  ./target/release/freefloat check
 fi

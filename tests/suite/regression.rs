@@ -23,6 +23,12 @@ fn regress(name: &str) {
     let rows = check(&baseline, &report, &tol);
     let o = outcome(&rows);
     println!("{name}: {o:?}\n{}", table(&rows, 100));
+    // Built with the feature, the MuJoCo rows are compared too (a default build skips them).
+    #[cfg(feature = "mujoco")]
+    assert!(
+        rows.iter().any(|r| r.plant == "mujoco"),
+        "{name}: the baseline has no MuJoCo rows (bless with scripts/mujoco.sh's build)"
+    );
     assert_eq!(
         o,
         Outcome::Holds,
