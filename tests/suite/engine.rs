@@ -669,7 +669,6 @@ fn a_plant_beyond_the_model_limits_stops_as_diverged() {
 /// second pose 0.3 rad away on every joint.
 #[test]
 fn the_mass_matrix_jstar_is_the_gjm_and_sees_a_wrong_model() {
-    use freefloat::analysis::metrics::model_jacobian_error;
     let sc = crate::support::preset("validation/scenarios/spatial.toml", &[]);
     let job = freefloat::run::run_job(
         &sc,
@@ -688,43 +687,7 @@ fn the_mass_matrix_jstar_is_the_gjm_and_sees_a_wrong_model() {
         "the analytic plant is the GJM: n/a"
     );
 
-    let sys = &sc.system;
-    let mut moved = sc.initial.clone();
-    for j in 0..sys.dof() {
-        moved.q[j] += 0.3 * if j % 2 == 0 { 1.0 } else { -0.7 };
-    }
-    let link = sys
-        .body_index("robot1/link2")
-        .expect("spatial has robot1/link2");
-    let mut heavier = sys.clone();
-    heavier.bodies[link].mass *= 1.01;
-    let mut turned = sys.clone();
-    let r = nalgebra::Rotation3::from_axis_angle(&nalgebra::Vector3::z_axis(), 10f64.to_radians());
-    let big = sys
-        .body_index("robot1/body")
-        .expect("spatial has robot1/body");
-    turned.bodies[big].inertia = r * sys.bodies[big].inertia * r.transpose();
-    let mut ws = GjmWorkspace::new(sys);
-    let mut jstar = nalgebra::Matrix6xX::zeros(sys.dof());
-    for (what, engine_sys) in [
-        ("robot1/link2 1% heavier", &heavier),
-        ("robot1/body inertia turned 10 deg", &turned),
-    ] {
-        for state in [&sc.initial, &moved] {
-            let plant = MultibodyPlant::new(engine_sys, state, &sc.plants.engine).unwrap();
-            let map = plant.model_object_map().unwrap().unwrap();
-            let kin = Kinematics::of(sys, &plant.state());
-            let e = model_jacobian_error(
-                sys,
-                &kin,
-                &sc.control.task,
-                sc.control.space.rows(),
-                &map,
-                &mut ws,
-                &mut jstar,
-            );
-            println!("{what}: {e:.3e}");
-            assert!(e > 1e-5, "{what}: the figure missed a wrong model: {e:.3e}");
-        }
-    }
+    crate::support::model_jacobian_sees_a_wrong_model(&sc, |sys, state| {
+        Box::new(MultibodyPlant::new(sys, state, &sc.plants.engine).unwrap())
+    });
 }

@@ -64,6 +64,27 @@ fn mass_matrix_object_map_equals_the_gjm_on_every_shipped_scenario() {
     println!("worst {worst:.2e}");
 }
 
+/// The figure `model_jacobian_error_max` for MuJoCo over the shipped 3-D `spatial` run: J*
+/// from `mj_fullM` against the GJM at every sample, below 1e-12 (round-off: measured 5.6e-15);
+/// and it sees a wrong model given to MuJoCo only (a link 1% heavier, an inertia tensor turned
+/// 10 degrees): above 1e-5 ([`crate::support::model_jacobian_sees_a_wrong_model`]).
+#[test]
+fn the_mass_matrix_jstar_figure_is_round_off_and_sees_a_wrong_model() {
+    use freefloat::analysis::FigureId;
+    let sc = shipped("spatial");
+    let job = freefloat::run::run_job(&sc, &[&MUJOCO], freefloat::run::Mode::ClosedLoop, |_, _| {
+        Ok(())
+    })
+    .unwrap();
+    let a = freefloat::analysis::analyze_job(&sc, &job);
+    let e = a[1].figures.value(FigureId::ModelJacobianErrorMax);
+    println!("spatial: MuJoCo's mass-matrix J* against the GJM over the run: {e:.3e}");
+    assert!(e < 1e-12, "{e:.3e}");
+    crate::support::model_jacobian_sees_a_wrong_model(&sc, |sys, state| {
+        Box::new(MujocoPlant::new(sys, state, &sc.plants.mujoco).unwrap())
+    });
+}
+
 /// The kinematic drive keeps the momentum across a change of the commanded rates on the 3-D
 /// `spatial` system: the joint-only impulse from MuJoCo's own mass matrix. The change of the
 /// total momentum (the model's sum over MuJoCo's body twists, from MuJoCo's own Jacobians)

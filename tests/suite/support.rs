@@ -346,3 +346,62 @@ pub fn worst_momentum_jump<P: freefloat::plant::Plant>(
     }
     worst
 }
+
+/// The engine's mass-matrix J* figure (`model_jacobian_error`) sees a wrong model: the engine
+/// built by `build` from `sc`'s System with one change (robot1/link2 1% heavier, or
+/// robot1/body's inertia tensor turned 10 degrees about z), against the GJM of the true
+/// System, at the initial pose and at a second pose 0.3 rad away on every joint, must be above
+/// 1e-5: seven orders above the figure's round-off bound (1e-12). For `spatial`.
+pub fn model_jacobian_sees_a_wrong_model(
+    sc: &Scenario,
+    build: impl Fn(
+        &freefloat::model::System,
+        &freefloat::state::State,
+    ) -> Box<dyn freefloat::plant::Plant>,
+) {
+    use freefloat::algorithms::gjm::GjmWorkspace;
+    use freefloat::algorithms::kinematics::Kinematics;
+    use freefloat::analysis::metrics::model_jacobian_error;
+    let sys = &sc.system;
+    let mut moved = sc.initial.clone();
+    for j in 0..sys.dof() {
+        moved.q[j] += 0.3 * if j % 2 == 0 { 1.0 } else { -0.7 };
+    }
+    let link = sys
+        .body_index("robot1/link2")
+        .expect("spatial has robot1/link2");
+    let mut heavier = sys.clone();
+    heavier.bodies[link].mass *= 1.01;
+    let big = sys
+        .body_index("robot1/body")
+        .expect("spatial has robot1/body");
+    let r = nalgebra::Rotation3::from_axis_angle(&Vector3::z_axis(), 10f64.to_radians());
+    let mut turned = sys.clone();
+    turned.bodies[big].inertia = r * sys.bodies[big].inertia * r.transpose();
+    let mut ws = GjmWorkspace::new(sys);
+    let mut jstar = nalgebra::Matrix6xX::zeros(sys.dof());
+    for (what, engine_sys) in [
+        ("robot1/link2 1% heavier", &heavier),
+        ("robot1/body inertia turned 10 deg", &turned),
+    ] {
+        for state in [&sc.initial, &moved] {
+            let plant = build(engine_sys, state);
+            let map = plant
+                .model_object_map()
+                .expect("an engine with a mass matrix")
+                .expect("its object map");
+            let kin = Kinematics::of(sys, &plant.state());
+            let e = model_jacobian_error(
+                sys,
+                &kin,
+                &sc.control.task,
+                sc.control.space.rows(),
+                &map,
+                &mut ws,
+                &mut jstar,
+            );
+            println!("{}: {what}: {e:.3e}", plant.name());
+            assert!(e > 1e-5, "{what}: the figure missed a wrong model: {e:.3e}");
+        }
+    }
+}
