@@ -147,7 +147,7 @@ pub fn check(args: CheckArgs, bless: bool) -> Result<Outcome> {
                 Some(old) => {
                     for k in baseline::keep_not_built(&mut fresh, old, &report) {
                         say!(
-                            "{}: {}: {} stored rows kept as they were, not run: {}",
+                            "{}: {}: {} stored rows kept as they were, not run:\n  {}",
                             sc.name,
                             k.plant,
                             k.rows,
@@ -204,7 +204,8 @@ pub fn check(args: CheckArgs, bless: bool) -> Result<Outcome> {
         worst = worst.max(outcome);
     }
     for (plant, rows, why) in &not_checked {
-        say!("{plant}: {rows} stored rows not checked: {why}");
+        // Two lines, so that the reason fits 80 columns.
+        say!("{plant}: {rows} stored rows not checked:\n  {why}");
     }
     if bless {
         if interrupted() {

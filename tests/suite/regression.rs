@@ -117,8 +117,8 @@ fn a_default_build_skips_and_keeps_the_rows_of_a_plant_it_was_built_without() {
     let text = String::from_utf8_lossy(&out.stdout);
     println!("{text}");
     assert_eq!(out.status.code(), Some(0), "{text}");
-    let note = "mujoco: 2 stored rows not checked: this binary was built without the `mujoco` \
-                feature (bash scripts/mujoco.sh)";
+    let note = "mujoco: 2 stored rows not checked:\n  this binary was built without the \
+                `mujoco` feature (bash scripts/mujoco.sh)\n";
     assert_eq!(
         text.matches(note).count(),
         1,
