@@ -402,6 +402,7 @@ fn error_budget_of_the_motor_drive_is_mostly_the_drive_and_adds_up() {
     let sys = &sc.system;
     let a = freefloat::analysis::analyze(
         sys,
+        &sc.control.task,
         sc.control.space,
         &runs.reference,
         &runs.levels[0].engine,
@@ -655,4 +656,38 @@ fn a_plant_beyond_the_model_limits_stops_as_diverged() {
     let mut a = AnalyticPlant::new(&sc.system, &far, &sc.plants.analytic);
     a.apply(&rates).unwrap();
     a.advance(sc.control.period).unwrap();
+}
+
+/// The engine's own model, no integration in it (issue 19, item 3): J* from rapier's mass
+/// matrix (`-M_ff^-1 M_fj` from its body Jacobians and its mass properties) mapped to the task
+/// frame against the GJM's, at every sample of the shipped 3-D `spatial` run: the figure
+/// `model_jacobian_error_max`. Given the same robot it sits at round-off: below 1e-12 (the
+/// issue's target; measured 4.6e-15, the two sum the same composite inertias in different
+/// orders). Given another robot (one link's mass 1% off, or the robot body's inertia tensor
+/// turned by 10 degrees, in the engine's System only) it must be large: above 1e-5, seven
+/// orders above the round-off bound (measured 2.5e-4 and 4.6e-3), at the initial pose and at a
+/// second pose 0.3 rad away on every joint.
+#[test]
+fn the_mass_matrix_jstar_is_the_gjm_and_sees_a_wrong_model() {
+    let sc = crate::support::preset("validation/scenarios/spatial.toml", &[]);
+    let job = freefloat::run::run_job(
+        &sc,
+        &[&freefloat::plant::rapier::MULTIBODY],
+        freefloat::run::Mode::ClosedLoop,
+        |_, _| Ok(()),
+    )
+    .unwrap();
+    let a = freefloat::analysis::analyze_job(&sc, &job);
+    let e = a[1].figures.value(FigureId::ModelJacobianErrorMax);
+    println!("spatial: multibody's mass-matrix J* against the GJM over the run: {e:.3e}");
+    assert!(e < 1e-12, "{e:.3e}");
+    assert_eq!(
+        a[0].figures.get(FigureId::ModelJacobianErrorMax),
+        None,
+        "the analytic plant is the GJM: n/a"
+    );
+
+    crate::support::model_jacobian_sees_a_wrong_model(&sc, |sys, state| {
+        Box::new(MultibodyPlant::new(sys, state, &sc.plants.engine).unwrap())
+    });
 }
