@@ -608,7 +608,7 @@ impl Default for OutputSet {
 
 impl Drop for OutputSet {
     /// A set dropped before [`OutputSet::commit`] removes every staged file, and the folders
-    /// it made when they are empty. It holds [`LIVE`]'s lock while it does, and leaves the
+    /// it made when they are empty. It holds the registry's lock while it does, and leaves the
     /// registry only when done: a forced exit after an interrupt ([`abandon_live_sets`]) waits
     /// for it, rather than finding the set gone and ending the process half-way through the
     /// removal (which left staging folders behind under load).

@@ -302,7 +302,7 @@ impl MultibodyPlant {
     }
 
     /// The object map of rapier's own mass matrix at the current configuration:
-    /// `-M_ff^-1 M_fj` (the mass matrix of [`Self::free_impulse`], from rapier's body Jacobians
+    /// `-M_ff^-1 M_fj` (the mass matrix of `free_impulse`, from rapier's body Jacobians
     /// and the engine's mass properties), each column the object's twist (centre-of-mass
     /// velocity, angular velocity, world frame; through rapier's body Jacobian of the root) per
     /// unit rate of one joint under zero momentum of the free root. No integration is in it.
