@@ -95,9 +95,11 @@ pub struct CheckArgs {
     /// Folder of the baselines (`<scenario name>.json`).
     #[arg(long, default_value = "validation/baselines")]
     pub baselines: PathBuf,
-    /// The tolerances file.
-    #[arg(long, default_value = "validation/tolerances.toml")]
-    pub tolerances: PathBuf,
+    /// The tolerances file; default: validation/tolerances.toml when there is one in this
+    /// folder, else the project's copy built into the binary (so check and bless work outside
+    /// the repository).
+    #[arg(long, value_name = "FILE")]
+    pub tolerances: Option<PathBuf>,
     /// Worker threads for the scenarios and their plants, 1 to 1024 (default: one per core,
     /// or `RAYON_NUM_THREADS` within the same bounds). The figures do not depend on it.
     #[arg(long, value_name = "N", value_parser = clap::value_parser!(u16).range(1..=1024))]

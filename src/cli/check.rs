@@ -34,6 +34,37 @@ fn shipped_scenarios() -> Result<Vec<String>> {
     Ok(out)
 }
 
+/// `s` as one shell word: as it is when it needs no quoting, else in single quotes.
+fn shell_word(s: &str) -> String {
+    let plain = !s.is_empty()
+        && s.chars()
+            .all(|c| c.is_ascii_alphanumeric() || "_-./:=,+@%".contains(c));
+    if plain {
+        s.to_string()
+    } else {
+        format!("'{}'", s.replace('\'', r"'\''"))
+    }
+}
+
+/// The `bless` command that writes the missing baseline of `spec` with this check's own
+/// baselines folder and tolerances, so that it works when copied as it is.
+fn bless_hint(spec: &str, args: &CheckArgs) -> String {
+    let mut hint = format!("freefloat bless {}", shell_word(spec));
+    if args.baselines != Path::new(DEFAULT_BASELINES) {
+        hint += &format!(
+            " --baselines {}",
+            shell_word(&args.baselines.to_string_lossy())
+        );
+    }
+    if let Some(t) = &args.tolerances {
+        hint += &format!(" --tolerances {}", shell_word(&t.to_string_lossy()));
+    }
+    hint
+}
+
+/// The default of `--baselines`.
+const DEFAULT_BASELINES: &str = "validation/baselines";
+
 /// Reads a scenario's stored baseline (`None` when there is none yet).
 fn stored_baseline(path: &Path) -> Result<Option<Baseline>> {
     use freefloat::scenario::read::{read_text_capped, BASELINE_MAX_BYTES};
@@ -50,7 +81,17 @@ fn stored_baseline(path: &Path) -> Result<Option<Baseline>> {
 
 pub fn check(args: CheckArgs, bless: bool) -> Result<Outcome> {
     use rayon::prelude::*;
-    let tolerances = Tolerances::from_file(&args.tolerances)?;
+    // The tolerances: the file named, else the repository's when run in it, else the copy
+    // built into the binary.
+    const REPO_TOLERANCES: &str = "validation/tolerances.toml";
+    let tolerances_file = args.tolerances.clone().or_else(|| {
+        let p = PathBuf::from(REPO_TOLERANCES);
+        p.exists().then_some(p)
+    });
+    let tolerances = match &tolerances_file {
+        Some(path) => Tolerances::from_file(path)?,
+        None => Tolerances::built_in()?,
+    };
     let specs = if args.scenarios.is_empty() {
         shipped_scenarios()?
     } else {
@@ -67,9 +108,10 @@ pub fn check(args: CheckArgs, bless: bool) -> Result<Outcome> {
         let stored = stored_baseline(&path)?;
         if stored.is_none() && !bless {
             bail!(
-                "{}: no baseline for scenario '{}' (run `freefloat bless {spec}`)",
+                "{}: no baseline for scenario '{}' (run `{}`)",
                 path.display(),
-                sc.name
+                sc.name,
+                bless_hint(spec, &args)
             );
         }
         if bless {
@@ -95,7 +137,9 @@ pub fn check(args: CheckArgs, bless: bool) -> Result<Outcome> {
                 files.guard(&path, what);
             }
         }
-        files.guard(&args.tolerances, "the tolerances file");
+        if let Some(path) = &tolerances_file {
+            files.guard(path, "the tolerances file");
+        }
         for (_, _, path, _) in &work {
             staged.push(files.stage(path, "--baselines")?);
         }

@@ -85,6 +85,12 @@ pub struct Tolerance {
     pub sense: Option<Sense>,
 }
 
+/// The project's tolerances file, built into the binary ([`Tolerances::built_in`]).
+pub const BUILT_IN_TOLERANCES: &str = include_str!("../../validation/tolerances.toml");
+
+/// How the built-in tolerances are named in messages.
+pub const BUILT_IN_TOLERANCES_NAME: &str = "<built-in validation/tolerances.toml>";
+
 /// The tolerances file: a band per figure name, and per-scenario overrides.
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -114,6 +120,17 @@ impl Tolerances {
             path: path.to_path_buf(),
             source,
         })?;
+        Self::from_text(&text, path)
+    }
+
+    /// The tolerances built into the binary: the project's `validation/tolerances.toml` as it
+    /// was when the binary was built, so that `check` and `bless` work outside the repository.
+    pub fn built_in() -> Result<Self, BaselineError> {
+        Self::from_text(BUILT_IN_TOLERANCES, Path::new(BUILT_IN_TOLERANCES_NAME))
+    }
+
+    /// [`Tolerances::from_file`] of a text already read; `path` names it in errors.
+    pub fn from_text(text: &str, path: &Path) -> Result<Self, BaselineError> {
         let t: Tolerances = toml::from_str(&text).map_err(|e| BaselineError::Parse {
             path: path.to_path_buf(),
             message: e.to_string(),

@@ -453,3 +453,56 @@ fn a_run_short_of_the_agreement_target_says_so_and_how_to_fix_it() {
     );
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// `check` and `bless` outside the repository (issue 21 item 9): they failed with
+/// "validation/tolerances.toml: cannot read", and the hint `run freefloat bless ...` left out
+/// the flags that would make it work. In an empty folder, `check ro` now says there is no
+/// baseline and names the command that writes it; that command, run as printed (through the
+/// shell, so its quoting is tested: the baselines folder has a space in its name), writes the
+/// baseline with the tolerances built into the binary, and the same `check` then passes.
+#[test]
+fn check_and_bless_work_outside_the_repository_and_their_hints_run_as_printed() {
+    let dir = support::scratch("cli", "outside");
+    let hint_of = |stderr: &str| -> String {
+        let at = stderr.find("(run `").expect("a hint") + "(run `".len();
+        stderr[at..].split('`').next().unwrap().to_string()
+    };
+    let run = |args: &[&str]| {
+        let mut c = support::bin();
+        c.current_dir(&dir).args(args);
+        c.output().unwrap()
+    };
+    for flags in [vec![], vec!["--baselines", "my baselines"]] {
+        let mut args = vec!["check", "ro"];
+        args.extend(flags.iter().copied());
+        let first = run(&args);
+        let err = String::from_utf8_lossy(&first.stderr).to_string();
+        assert_eq!(first.status.code(), Some(1), "{err}");
+        assert!(!err.contains("tolerances.toml: cannot read"), "{err}");
+        let hint = hint_of(&err);
+        println!("hint: {hint}");
+        let bin = env!("CARGO_BIN_EXE_freefloat");
+        let blessed = Command::new("sh")
+            .current_dir(&dir)
+            .arg("-c")
+            .arg(hint.replacen("freefloat", &format!("'{bin}'"), 1))
+            .output()
+            .unwrap();
+        assert_eq!(
+            blessed.status.code(),
+            Some(0),
+            "{hint}: {}",
+            String::from_utf8_lossy(&blessed.stderr)
+        );
+        let again = run(&args);
+        assert_eq!(
+            again.status.code(),
+            Some(0),
+            "{}",
+            String::from_utf8_lossy(&again.stderr)
+        );
+    }
+    assert!(dir.join("validation/baselines/ro.json").is_file());
+    assert!(dir.join("my baselines/ro.json").is_file());
+    std::fs::remove_dir_all(&dir).ok();
+}
