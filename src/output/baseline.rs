@@ -131,7 +131,7 @@ impl Tolerances {
 
     /// [`Tolerances::from_file`] of a text already read; `path` names it in errors.
     pub fn from_text(text: &str, path: &Path) -> Result<Self, BaselineError> {
-        let t: Tolerances = toml::from_str(&text).map_err(|e| BaselineError::Parse {
+        let t: Tolerances = toml::from_str(text).map_err(|e| BaselineError::Parse {
             path: path.to_path_buf(),
             message: e.to_string(),
         })?;
