@@ -764,7 +764,7 @@ fn validate_task(t: &RawTask, sys: &System) -> Result<TaskSpace, FieldError> {
             return Err(FieldError::new("task.body", format!("unknown body '{b}'")));
         }
     }
-    if let Some(p) = &t.point {
+    if let Some(super::format::RawPoint::At(p)) = &t.point {
         length(p, "task.point")?;
     }
     if t.planar {
@@ -849,7 +849,15 @@ fn control_config(
     }
     let t = &raw.task;
     let body = t.body.as_ref().and_then(|b| sys.body_index(b)).unwrap_or(0);
-    let point = t.point.map(Vector3::from).unwrap_or(sys.bodies[body].com);
+    // The interest point: as written; by default the object's own centre of mass as written
+    // (not the one the grasp links merged into it shift), another body's centre of mass;
+    // `"merged_com"` the body's centre of mass as the model has it.
+    let point = match t.point {
+        Some(super::format::RawPoint::At(p)) => Vector3::from(p),
+        Some(super::format::RawPoint::MergedCom(_)) => sys.bodies[body].com,
+        None if body == 0 => Vector3::from(raw.object.com),
+        None => sys.bodies[body].com,
+    };
     let axis = Vector3::from(t.axis).normalize();
     let gain = (0..rows)
         .map(|i| {

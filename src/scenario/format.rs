@@ -250,9 +250,55 @@ pub struct RawTask {
     /// Body carrying the interest point and whose attitude is controlled; default the object.
     #[serde(default)]
     pub body: Option<String>,
-    /// Interest point in that body's frame \[m\]; default its centre of mass.
-    #[serde(default, deserialize_with = "maybe_three")]
-    pub point: Option<[f64; 3]>,
+    /// Interest point in that body's frame: `[x, y, z]` \[m\], or `"merged_com"`, the body's
+    /// centre of mass as the model has it (for the object, with the URDF grasp links merged
+    /// into it). Default: for the object its own centre of mass as written (`object.com`),
+    /// for another body its centre of mass.
+    #[serde(default, deserialize_with = "maybe_point")]
+    pub point: Option<RawPoint>,
+}
+
+/// `task.point`: a point in the task body's frame, or a point named.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[serde(untagged)]
+pub enum RawPoint {
+    /// `[x, y, z]` \[m\].
+    At([f64; 3]),
+    /// `"merged_com"`: the task body's centre of mass as the model has it.
+    MergedCom(MergedCom),
+}
+
+/// The name `"merged_com"`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub enum MergedCom {
+    /// The only value.
+    #[serde(rename = "merged_com")]
+    MergedCom,
+}
+
+/// [`RawPoint`]: exactly three numbers, or the string `"merged_com"`.
+fn maybe_point<'de, D: Deserializer<'de>>(d: D) -> Result<Option<RawPoint>, D::Error> {
+    #[derive(Deserialize)]
+    #[serde(untagged)]
+    enum Either {
+        Name(String),
+        Numbers(Vec<f64>),
+    }
+    let expected = "[x, y, z] (three numbers, m) or \"merged_com\"";
+    match Either::deserialize(d)
+        .map_err(|_| serde::de::Error::custom(format!("expected {expected}")))?
+    {
+        Either::Name(n) if n == "merged_com" => Ok(Some(RawPoint::MergedCom(MergedCom::MergedCom))),
+        Either::Name(n) => Err(serde::de::Error::custom(format!(
+            "unknown point name '{n}': expected {expected}"
+        ))),
+        Either::Numbers(v) => {
+            let n = v.len();
+            v.try_into()
+                .map(|a| Some(RawPoint::At(a)))
+                .map_err(|_| serde::de::Error::invalid_length(n, &"exactly 3 numbers"))
+        }
+    }
 }
 
 fn default_rotation() -> f64 {

@@ -1901,3 +1901,78 @@ fn placeholder_inertia_is_dropped_or_kept_as_asked() {
     );
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// The default interest point is the object's own centre of mass as written (issue 21 item 8):
+/// it was the centre of mass of the object *with* the grasp links merged into it, so a user
+/// who wrote `object.com` got another point (J* off by 2e-4 to 2.6e-2 against an independent
+/// model of the object's own). `"merged_com"` names the merged one. Checked on a 3-D pose
+/// (the object turned about a general axis, the joints away from zero, the written centre of
+/// mass off every axis): the default point is `object.com` exactly; the merged one is the
+/// model's body-0 centre of mass; and the two tasks' J* relate as rigid-body velocities do,
+/// `J_w` equal and `J_v(p) = J_v(c) - [x_p - x_c]x J_w` (1e-12 of |J*|: a few products of order-1
+/// entries).
+#[test]
+fn the_default_interest_point_is_the_object_com_as_written() {
+    use freefloat::algorithms::gjm::gjm;
+    let dir = scratch("interest_point");
+    let path = urdf_scenario(
+        &dir,
+        &robot(&chain()),
+        "angles_deg = { j1 = 25.0, j2 = 0.2 }",
+    );
+    let com = Vector3::new(0.1, -0.2, 0.05);
+    let set = |extra: &[&str]| -> Vec<String> {
+        let mut v = vec![
+            "object.com=[0.1, -0.2, 0.05]".to_string(),
+            "controller.damping=0.01".to_string(),
+        ];
+        v.extend(extra.iter().map(|s| s.to_string()));
+        v
+    };
+    let own = Scenario::from_file(&path, &set(&[])).unwrap();
+    let merged = Scenario::from_file(&path, &set(&[r#"task.point="merged_com""#])).unwrap();
+    assert_eq!(own.control.task.body, 0);
+    assert_eq!(
+        own.control.task.point, com,
+        "the object's centre of mass as written"
+    );
+    let c = merged.system.bodies[0].com;
+    assert_eq!(merged.control.task.point, c);
+    assert!(
+        (c - com).norm() > 1e-3,
+        "the grasp link moves the merged centre of mass"
+    );
+    let sys = &own.system;
+    let root = Isometry3::from_parts(
+        Translation3::new(0.3, -0.4, 0.2),
+        UnitQuaternion::from_scaled_axis(Vector3::new(0.3, -0.5, 0.4)),
+    );
+    let state = State::new(root, own.initial.q.clone());
+    let kin = Kinematics::of(sys, &state);
+    let mut ws = GjmWorkspace::new(sys);
+    let jp = gjm(sys, &kin, &own.control.task, &mut ws).unwrap();
+    let jc = gjm(sys, &kin, &merged.control.task, &mut ws).unwrap();
+    let d = own.control.task.world(&kin) - merged.control.task.world(&kin);
+    let scale = jc.abs().max();
+    let mut worst = 0.0f64;
+    for k in 0..sys.dof() {
+        let w: Vector3<f64> = jc.fixed_view::<3, 1>(3, k).into();
+        let vc: Vector3<f64> = jc.fixed_view::<3, 1>(0, k).into();
+        let vp: Vector3<f64> = jp.fixed_view::<3, 1>(0, k).into();
+        let wp: Vector3<f64> = jp.fixed_view::<3, 1>(3, k).into();
+        worst = worst.max((vp - (vc + w.cross(&d))).norm().max((wp - w).norm()) / scale);
+    }
+    println!(
+        "interest points {:.3e} m apart: J* relation off by {worst:.1e} of |J*| (bound 1e-12)",
+        d.norm()
+    );
+    assert!(worst < 1e-12);
+    let bad = Scenario::from_file(&path, &set(&[r#"task.point="centre""#]))
+        .unwrap_err()
+        .to_string();
+    assert!(
+        bad.contains("task.point") || bad.contains("merged_com"),
+        "{bad}"
+    );
+    std::fs::remove_dir_all(&dir).ok();
+}
