@@ -153,6 +153,68 @@ fn import_robot(
     }))
 }
 
+/// How close the bases of two robots read from the same URDF may be before they are taken for
+/// one robot grasping the object twice: 1 cm and 1 deg. Two robots cannot stand closer than
+/// their bases' size (tens of centimetres for a torso or a spacecraft bus), while grasp poses
+/// written by hand from one robot's forward kinematics, to four or five digits, put its base
+/// within micrometres of itself.
+const SAME_BASE: (f64, f64) = (0.01, 1.0);
+
+/// Refuses two `[[robot]]` entries that are one robot of one URDF holding the object with two
+/// of its links (Baxter's two grippers): read as two robots, they built two torsos and two
+/// buses where there is one. One robot grasping twice closes a chain through the object,
+/// which is no tree rooted at the object: the GJM of Eqs. 3-6 and every plant here need one.
+/// Taken for one robot: the same file (after links) with the bases at the same pose at the
+/// initial configuration (within [`SAME_BASE`]).
+fn one_grasp_per_robot(
+    sys: &System,
+    initial: &State,
+    files: &[Option<PathBuf>],
+    raw: &[RawRobot],
+) -> Result<(), FieldError> {
+    use crate::algorithms::kinematics::Kinematics;
+    if files.iter().flatten().count() < 2 {
+        return Ok(());
+    }
+    let kin = Kinematics::of(sys, initial);
+    for s in 0..files.len() {
+        for r in 0..s {
+            let (Some(a), Some(b)) = (&files[r], &files[s]) else {
+                continue;
+            };
+            if a != b {
+                continue;
+            }
+            let (pa, pb) = (&kin.pose[sys.robots[r].base], &kin.pose[sys.robots[s].base]);
+            let apart = (pa.translation.vector - pb.translation.vector).norm();
+            let turned = pa.rotation.angle_to(&pb.rotation).to_degrees();
+            if apart <= SAME_BASE.0 && turned <= SAME_BASE.1 {
+                return Err(FieldError::new(
+                    format!("robot[{s}]"),
+                    format!(
+                        "robot[{r}] ('{}') and robot[{s}] ('{}') are the same URDF {} with their \
+                         bases ('{}', '{}') {apart:.2e} m and {turned:.2e} deg apart: one robot \
+                         holding the object with two of its links (grasp_link '{}' and '{}'). \
+                         Read as two robots it would build the robot twice; as one it closes a \
+                         chain through the object, which is not a tree rooted at the object \
+                         (the GJM needs one). Lock one arm and grasp with the other (lock = {{ \
+                         ... }} on its joints), or model the two arms as two robots, each a URDF \
+                         of its own arm",
+                        raw[r].name,
+                        raw[s].name,
+                        a.display(),
+                        sys.bodies[sys.robots[r].base].name,
+                        sys.bodies[sys.robots[s].base].name,
+                        raw[r].grasp_link.as_deref().unwrap_or(""),
+                        raw[s].grasp_link.as_deref().unwrap_or(""),
+                    ),
+                ));
+            }
+        }
+    }
+    Ok(())
+}
+
 /// A warning for every massless body (mass and inertia exactly zero) the model accepted: it
 /// moves with the joint that holds it and carries no momentum. When nothing with mass lies
 /// beyond that joint its column of J* is zero (the joint moves nothing).
@@ -460,6 +522,15 @@ pub(crate) fn build(
     for (r, robot) in raw.robots.iter().enumerate() {
         imports.push(import_robot(r, robot, origin, &mut warnings)?);
     }
+    // Each URDF robot's file, as the file system names it (links resolved), for the check
+    // that no robot grasps the object twice.
+    let urdf_files: Vec<Option<PathBuf>> = imports
+        .iter()
+        .map(|i| {
+            i.as_ref()
+                .map(|u| std::fs::canonicalize(&u.file).unwrap_or_else(|_| u.file.clone()))
+        })
+        .collect();
     // The grasp links' bodies merge into the object (body 0), placed by their grasp poses.
     let mut object = object;
     let mut parts = vec![(object.mass, object.com, object.inertia)];
@@ -645,6 +716,7 @@ pub(crate) fn build(
         .map(|w| format!("{}: {w}", origin.display()))
         .collect();
     let initial = State::new(iso(o.position, o.rpy_deg), DVector::from_vec(q0));
+    one_grasp_per_robot(&system, &initial, &urdf_files, &raw.robots)?;
     let space = validate_task(&raw.task, &system)?;
     let control = control_config(&raw, &system, space, delays)?;
     let engine = EngineSettings {

@@ -1976,3 +1976,77 @@ fn the_default_interest_point_is_the_object_com_as_written() {
     );
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// One robot grasping the object twice (issue 21 item 7): Baxter holding the object with both
+/// grippers, written as two `[[robot]]` entries of one URDF, silently built two Baxters (two
+/// torsos, two buses). A two-armed torso grasped at both hands, with grasp poses that put
+/// both readings' bases at one pose, is now refused naming both entries, the closed chain and
+/// the ways out; the same two entries with the second base 2 m away (two robots of one
+/// design, as `ror` has) load.
+#[test]
+fn one_robot_grasping_twice_is_refused_as_a_closed_chain() {
+    let dir = scratch("two_grasps");
+    let arm = |side: &str, y: f64| {
+        [
+            link(&format!("{side}1")),
+            link(&format!("g{side}")),
+            format!(
+                r#"<joint name="j{side}" type="revolute"><parent link="torso"/><child link="{side}1"/>
+                   <origin xyz="0 {y} 0"/><axis xyz="1 0 0"/><limit lower="-1" upper="1" effort="1" velocity="1"/></joint>
+                   <joint name="f{side}" type="fixed"><parent link="{side}1"/><child link="g{side}"/>
+                   <origin xyz="0 {y} 0"/></joint>"#
+            ),
+        ]
+        .concat()
+    };
+    let urdf = format!(
+        r#"<robot name="two_arms">{}{}{}</robot>"#,
+        link("torso"),
+        arm("l", 0.5),
+        arm("r", -0.5)
+    );
+    std::fs::write(dir.join("two_arms.urdf"), urdf).unwrap();
+    let scenario = |right_z: f64| {
+        let path = dir.join(format!("s{right_z}.toml"));
+        std::fs::write(
+            &path,
+            format!(
+                r#"name = "two_grasps"
+[object]
+mass = 1000.0
+inertia = {{ ixx = 33.33, iyy = 333.3, izz = 333.3 }}
+size = [2.0, 0.6, 0.3]
+[[robot]]
+name = "left"
+urdf = "two_arms.urdf"
+grasp_link = "gl"
+position = [-1.0, 1.0, 0.0]
+[[robot]]
+name = "right"
+urdf = "two_arms.urdf"
+grasp_link = "gr"
+position = [-1.0, -1.0, {right_z}]
+[task]
+planar = false
+[controller]
+gain = [-0.3]
+damping = 0.01
+"#
+            ),
+        )
+        .unwrap();
+        Scenario::from_file(&path, &[])
+    };
+    let err = scenario(0.0).unwrap_err().to_string();
+    println!("{err}");
+    assert!(
+        err.contains("robot[1]")
+            && err.contains("robot[0] ('left') and robot[1] ('right') are the same URDF")
+            && err.contains("closes a chain through the object")
+            && err.contains("Lock one arm"),
+        "{err}"
+    );
+    let two = scenario(2.0).expect("two robots of one design, 2 m apart, load");
+    assert_eq!(two.system.robots.len(), 2);
+    std::fs::remove_dir_all(&dir).ok();
+}
