@@ -1896,7 +1896,7 @@ fn placeholder_inertia_is_dropped_or_kept_as_asked() {
     let bad = urdf_scenario(&dir, &robot(&parts), r#"placeholder_inertia = "maybe""#);
     let err = Scenario::from_file(&bad, &[]).unwrap_err().to_string();
     assert!(
-        err.contains("placeholder_inertia") || err.contains("maybe"),
+        err.contains("placeholder_inertia") && err.contains("maybe"),
         "{err}"
     );
     std::fs::remove_dir_all(&dir).ok();
@@ -1971,7 +1971,7 @@ fn the_default_interest_point_is_the_object_com_as_written() {
         .unwrap_err()
         .to_string();
     assert!(
-        bad.contains("task.point") || bad.contains("merged_com"),
+        bad.contains("task.point") && bad.contains("unknown point name 'centre'"),
         "{bad}"
     );
     std::fs::remove_dir_all(&dir).ok();
