@@ -77,6 +77,10 @@ mod cli;
 #[path = "suite/sweep.rs"]
 mod sweep;
 
+/// `substeps = "auto"`: engines sized to the agreement target by pilot runs.
+#[path = "suite/sizing.rs"]
+mod sizing;
+
 /// Sweeps in shards: N processes merged into the unsharded file, byte for byte; refusals.
 #[path = "suite/shard.rs"]
 mod shard;

@@ -98,9 +98,9 @@ pub struct Convergence {
     pub substeps_for_target: SubstepsForTarget,
 }
 
-/// The agreement targets the shipped substeps were chosen by: the median relative GJM
-/// prediction error and both momentum drifts (relative to their scales) at most 1e-5.
-pub const AGREEMENT_TARGET: f64 = 1e-5;
+/// The default agreement target (`engine.target`): the median relative GJM prediction error
+/// and both momentum drifts (relative to their scales) at most 1e-5.
+pub use crate::scenario::AGREEMENT_TARGET;
 
 /// The agreement figures of an engine plant's `figures` that exceed `target`, with their
 /// values: the median GJM prediction error and the two relative momentum drifts (the figures
@@ -143,8 +143,14 @@ pub struct SubstepsForTarget {
     pub all: Option<usize>,
 }
 
-/// See [`SubstepsForTarget`]: the count for one figure from its two finest levels.
-fn substeps_for(period: f64, coarse: (f64, f64), fine: (f64, f64), target: f64) -> Option<usize> {
+/// See [`SubstepsForTarget`]: the count for one figure from its values at two levels,
+/// `(h, e)` coarse then fine, under `C h^p`.
+pub fn substeps_for(
+    period: f64,
+    coarse: (f64, f64),
+    fine: (f64, f64),
+    target: f64,
+) -> Option<usize> {
     let ((hc, ec), (hf, ef)) = (coarse, fine);
     if !(ec > 0.0 && ef > 0.0 && hc > hf && target > 0.0) {
         // A figure already at zero (or round-off) needs no more substeps than the finest.

@@ -7,6 +7,7 @@ pub mod convergence;
 pub mod figure;
 pub mod metrics;
 pub mod plant;
+pub mod sizing;
 pub mod stats;
 
 pub use figure::{FigureDef, FigureId, Figures, Sense, FIGURES};

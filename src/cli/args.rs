@@ -47,7 +47,8 @@ pub struct RunArgs {
     /// each engine's own loop.
     #[arg(long)]
     pub replay: bool,
-    /// Engine substeps per sample (overrides `engine.substeps`).
+    /// The rapier engines' substeps per sample, exactly (overrides `engine.substeps`, also
+    /// `"auto"`).
     #[arg(long)]
     pub substeps: Option<usize>,
     /// Override a scenario field, e.g. `--set controller.computation_delay=0`.

@@ -8,11 +8,12 @@ use super::common::{
 use super::Outcome;
 use anyhow::{bail, Context, Result};
 use freefloat::analysis::analyze_job;
+use freefloat::analysis::sizing::sized_job;
 use freefloat::output::baseline::{self, Baseline, Tolerances};
 use freefloat::output::files::{write_new, OutputSet};
 use freefloat::output::report::Report;
 use freefloat::plant::registry;
-use freefloat::run::{run_job, Mode, Stop};
+use freefloat::run::{Mode, Stop};
 use freefloat::scenario::Scenario;
 use std::path::{Path, PathBuf};
 
@@ -165,16 +166,17 @@ pub fn check(args: CheckArgs, bless: bool) -> Result<Outcome> {
     let reports: Vec<Result<Report>> = pool.install(|| {
         work.par_iter()
             .map(|(_, sc, _, _)| {
-                let job = run_job(sc, &engines, Mode::ClosedLoop, |_, _| {
-                    bar.inc(1);
-                    if interrupted() {
-                        Err(Stop::Interrupted)
-                    } else {
-                        Ok(())
-                    }
-                })
-                .with_context(|| format!("running scenario '{}'", sc.name))?;
-                Ok(Report::of(sc, &job, &analyze_job(sc, &job)))
+                let (job, sizing) =
+                    sized_job(sc, &engines, Mode::ClosedLoop, interrupted, |_, _| {
+                        bar.inc(1);
+                        if interrupted() {
+                            Err(Stop::Interrupted)
+                        } else {
+                            Ok(())
+                        }
+                    })
+                    .with_context(|| format!("running scenario '{}'", sc.name))?;
+                Ok(Report::of(sc, &job, &analyze_job(sc, &job)).with_sizing(sizing))
             })
             .collect()
     });

@@ -8,24 +8,30 @@ use super::common::{
     Interrupted,
 };
 use super::Outcome;
-use anyhow::{Context, Result};
+use anyhow::{bail, Context, Result};
 use freefloat::analysis::analyze_job;
-use freefloat::analysis::convergence::{short_of_target, AGREEMENT_TARGET};
+use freefloat::analysis::convergence::short_of_target;
+use freefloat::analysis::sizing::{sized_job, Choice, SubstepSizing};
+use freefloat::analysis::{FigureId, Figures};
 use freefloat::output::files::write_new;
 use freefloat::output::mcap::{write_job_log, DisplayOffsets, LogMeta};
 use freefloat::output::plots::{plot_names, write_plots};
 use freefloat::output::report::Report;
 use freefloat::plant::Role;
-use freefloat::run::{run_job, Mode, Stop};
+use freefloat::run::{Mode, Stop};
+use freefloat::scenario::{Scenario, MAX_SUBSTEPS};
 use std::fmt::Write as _;
 
 pub fn run(args: RunArgs) -> Result<Outcome> {
     let spec = args.scenario.as_deref().unwrap_or("ror");
-    let mut set = args.set.clone();
+    let mut sc = load(spec, &args.set)?;
     if let Some(m) = args.substeps {
-        set.push(format!("engine.substeps={m}"));
+        if !(1..=MAX_SUBSTEPS).contains(&m) {
+            bail!("--substeps {m}: must be 1..={MAX_SUBSTEPS} substeps per sample");
+        }
+        sc.plants.engine.substeps = m;
+        sc.plants.engine.auto_substeps = false;
     }
-    let sc = load(spec, &set)?;
     let n = sc.samples();
     let engines = &args.engine.0;
     let mode = if args.replay {
@@ -72,7 +78,7 @@ pub fn run(args: RunArgs) -> Result<Outcome> {
         }
     }
 
-    let job = run_job(&sc, engines, mode, |_, _| {
+    let job = sized_job(&sc, engines, mode, interrupted, |_, _| {
         bar.inc(1);
         if interrupted() {
             Err(Stop::Interrupted)
@@ -81,9 +87,9 @@ pub fn run(args: RunArgs) -> Result<Outcome> {
         }
     });
     bar.finish_and_clear();
-    let job = job.with_context(|| format!("running scenario '{}'", sc.name))?;
+    let (job, sizing) = job.with_context(|| format!("running scenario '{}'", sc.name))?;
     let analyses = analyze_job(&sc, &job);
-    let report = Report::of(&sc, &job, &analyses);
+    let report = Report::of(&sc, &job, &analyses).with_sizing(sizing);
 
     // The outputs, written to their staged paths and committed together.
     let report_text = serde_json::to_string_pretty(&report.to_json())?;
@@ -129,36 +135,29 @@ pub fn run(args: RunArgs) -> Result<Outcome> {
     }
     let written = commit(files)?;
 
-    // Engines whose agreement figures exceed the target the shipped substeps were chosen by.
+    // Engines whose agreement figures miss the target, each said in the words that fit it.
+    let reference = &analyses[0].figures;
     let notes: Vec<String> = job
         .trajectories
         .iter()
         .zip(&analyses)
-        .filter(|(t, _)| t.plant.role == Role::Engine)
-        .filter_map(|(t, a)| {
-            let short = short_of_target(&a.figures, AGREEMENT_TARGET);
-            (!short.is_empty()).then(|| {
-                let list: Vec<String> = short
-                    .iter()
-                    .map(|(id, v)| format!("{} {v:.2e}", id.name()))
-                    .collect();
-                format!(
-                    "{}: {} above the {AGREEMENT_TARGET:e} agreement target at {} substeps; \
-                     `freefloat converge {spec} --engine {} --substeps {},{}`{} says how many \
-                     this system needs",
-                    t.name(),
-                    list.join(", "),
-                    sc.plants.engine.substeps,
-                    t.name(),
-                    sc.plants.engine.substeps,
-                    2 * sc.plants.engine.substeps,
-                    if args.set.is_empty() {
-                        ""
-                    } else {
-                        " (with the same --set)"
-                    }
-                )
-            })
+        .zip(&job.settings)
+        .filter(|((t, _), _)| t.plant.role == Role::Engine)
+        .filter_map(|((t, a), settings)| {
+            let sizing = report.sizing.iter().find(|s| s.plant == t.name());
+            let substeps = (t.plant.settings)(settings)["substeps"]
+                .as_u64()
+                .unwrap_or(0);
+            agreement_note(
+                &sc,
+                spec,
+                &args.set,
+                t.name(),
+                substeps,
+                &a.figures,
+                reference,
+                sizing,
+            )
         })
         .collect();
 
@@ -215,15 +214,26 @@ pub fn run(args: RunArgs) -> Result<Outcome> {
         "delays: computation {} sample(s), communication {:?} sample(s)",
         c.computation_delay, c.communication_delays
     )?;
+    for (t, settings) in job.trajectories.iter().zip(&job.settings).skip(1) {
+        let p = (t.plant.settings)(settings);
+        let mut line = format!(
+            "{}: {} substeps per sample, {} drive",
+            t.name(),
+            p["substeps"],
+            p["drive"].as_str().unwrap_or("")
+        );
+        if let Some(z) = report.sizing.iter().find(|z| z.plant == t.name()) {
+            let pilots: f64 = z.pilots.iter().map(|p| p.wall_time_s).sum();
+            write!(line, " (auto, for {:e}: {}", z.target, z.why)?;
+            if !z.pilots.is_empty() {
+                write!(line, "; pilots {pilots:.2} s")?;
+            }
+            line.push(')');
+        }
+        s.push_str(&wrap(&line, width(), 6));
+    }
     if !engines.is_empty() {
-        let e = &sc.plants.engine;
-        writeln!(
-            s,
-            "engine: {} substeps per sample, {} drive; wall time {:.2} s",
-            e.substeps,
-            e.drive.name(),
-            job.wall_time
-        )?;
+        writeln!(s, "wall time {:.2} s", job.wall_time)?;
     }
     writeln!(s)?;
     s.push_str(&report.table(width()));
@@ -248,3 +258,76 @@ pub fn run(args: RunArgs) -> Result<Outcome> {
     print(&s)?;
     Ok(Outcome::Success)
 }
+
+/// The note on an engine whose agreement figures miss the scenario's target, or `None`: in the
+/// words that fit why. A plant whose probed Jacobian is far off J* does not model the system
+/// (no step fixes that: its joints' solver does); a plant sized by `"auto"` whose run still
+/// misses says that the sizing did not hold; a plant at a given count is pointed at `"auto"`
+/// and `converge`.
+#[allow(clippy::too_many_arguments)]
+fn agreement_note(
+    sc: &Scenario,
+    spec: &str,
+    set: &[String],
+    plant: &str,
+    substeps: u64,
+    figures: &Figures,
+    reference: &Figures,
+    sizing: Option<&SubstepSizing>,
+) -> Option<String> {
+    let target = sc.agreement_target;
+    let short = short_of_target(figures, target);
+    if short.is_empty() {
+        return None;
+    }
+    let list = short
+        .iter()
+        .map(|(id, v)| format!("{} {v:.2e}", id.name()))
+        .collect::<Vec<_>>()
+        .join(", ");
+    let probed = figures.value(FigureId::ProbedJacobianErrorMax);
+    let same_set = if set.is_empty() {
+        ""
+    } else {
+        " (with the same --set)"
+    };
+    if probed > DOES_NOT_MODEL {
+        let divergence = figures.value(FigureId::MaxDivergenceAttitude);
+        let tracking = (figures.value(FigureId::FinalAttitudeError)
+            - reference.value(FigureId::FinalAttitudeError))
+        .abs();
+        return Some(format!(
+            "{plant} does not model this system: its probed Jacobian columns are up to \
+             {:.0}% off J* (a model error, not a step error), its object runs up to {divergence:.3} \
+             deg off the reference's course and ends {tracking:.3} deg off its tracking error; \
+             {list} against the {target:e} target at {substeps} substeps. Its joints are \
+             PGS-solved velocity motors: more PGS iterations (--set \
+             engine.pgs_iterations={}, now {}) bring it closer; the multibody models the same \
+             system exactly",
+            probed * 100.0,
+            (4 * sc.plants.engine.pgs_iterations).min(1000),
+            sc.plants.engine.pgs_iterations
+        ));
+    }
+    let converge = format!(
+        "`freefloat converge {spec} --engine {plant} --substeps {substeps},{}`{same_set}",
+        2 * substeps
+    );
+    Some(match sizing {
+        Some(z) if z.choice != Choice::NotSized => format!(
+            "{plant}: sized to {} substeps for the {target:e} target ({}), but the run has \
+             {list}: the pilots' fit did not hold; {converge} shows the orders",
+            z.substeps, z.why
+        ),
+        _ => format!(
+            "{plant}: {list} above the {target:e} agreement target at {substeps} substeps; \
+             substeps = \"auto\" sizes the step to the target, and {converge} says how many \
+             this system needs"
+        ),
+    })
+}
+
+/// A probed-Jacobian error past which a plant does not model the system: 1% of a column.
+/// Integration alone leaves the multibody's at 1e-6 on every shipped scenario (the columns
+/// are probed over one sample), so a percent is the engine answering another system.
+const DOES_NOT_MODEL: f64 = 0.01;

@@ -2,6 +2,7 @@
 //! (`plants.<plant>.<figure>.value` and `.unit`) and as a terminal table.
 
 use super::table::{Align, Table};
+use crate::analysis::sizing::SubstepSizing;
 use crate::analysis::{Figures, PlantAnalysis, FIGURES};
 use crate::run::Job;
 use crate::scenario::Scenario;
@@ -15,6 +16,8 @@ pub struct Report {
     pub settings: serde_json::Value,
     /// Figures per plant, in run order.
     pub plants: Vec<(String, Figures)>,
+    /// What `substeps = "auto"` chose for each engine that asked, and why.
+    pub sizing: Vec<SubstepSizing>,
 }
 
 impl Report {
@@ -22,13 +25,22 @@ impl Report {
     pub fn of(sc: &Scenario, job: &Job, analyses: &[PlantAnalysis]) -> Self {
         let mut settings = settings_json(sc);
         settings["mode"] = serde_json::json!(job.mode.name());
-        settings["engine"] = serde_json::to_value(sc.plants.engine).unwrap_or_default();
+        let mut engine = serde_json::to_value(sc.plants.engine).unwrap_or_default();
+        if let Some(e) = engine.as_object_mut() {
+            // As the scenario wrote it: a count, or "auto" (the counts chosen are each plant's).
+            if e.remove("auto_substeps") == Some(serde_json::Value::Bool(true)) {
+                e.insert("substeps".into(), "auto".into());
+            }
+        }
+        settings["engine"] = engine;
+        settings["agreement_target"] = serde_json::json!(sc.agreement_target);
         settings["probe_samples"] = serde_json::json!(job.probe_samples);
         // What each plant ran with, the drive of its joints among it.
         let plants: serde_json::Map<String, serde_json::Value> = job
             .trajectories
             .iter()
-            .map(|t| (t.name().to_string(), (t.plant.settings)(&sc.plants)))
+            .zip(&job.settings)
+            .map(|(t, s)| (t.name().to_string(), (t.plant.settings)(s)))
             .collect();
         settings["plants"] = serde_json::Value::Object(plants);
         Self {
@@ -40,7 +52,14 @@ impl Report {
                 .zip(analyses)
                 .map(|(t, a)| (t.name().to_string(), a.figures.clone()))
                 .collect(),
+            sizing: Vec::new(),
         }
+    }
+
+    /// The report with what `substeps = "auto"` chose for its engines.
+    pub fn with_sizing(mut self, sizing: Vec<SubstepSizing>) -> Self {
+        self.sizing = sizing;
+        self
     }
 
     /// The figures of the plant called `plant`.
@@ -66,7 +85,7 @@ impl Report {
             "freefloat_version": env!("CARGO_PKG_VERSION"),
             "settings": self.settings,
             "plants": plants,
-            "comparison": {},
+            "sizing": self.sizing,
         })
     }
 

@@ -129,12 +129,19 @@ fn crc(bytes: &[u8]) -> String {
 }
 
 /// The fingerprint of a scenario: the CRC-32 of everything a run uses (name, model, initial
-/// state, controller, plants' settings, samples), each `{:?}`-printed, which gives every bit of
-/// every number. Where it was read from is not part of it.
+/// state, controller, plants' settings, agreement target, samples), each `{:?}`-printed, which
+/// gives every bit of every number. Where it was read from is not part of it.
 pub fn scenario_fingerprint(sc: &Scenario) -> String {
     let text = format!(
-        "{:?}|{:?}|{:?}|{:?}|{:?}|{:?}|{}",
-        sc.name, sc.system, sc.initial, sc.initial_written, sc.control, sc.plants, sc.samples
+        "{:?}|{:?}|{:?}|{:?}|{:?}|{:?}|{:?}|{}",
+        sc.name,
+        sc.system,
+        sc.initial,
+        sc.initial_written,
+        sc.control,
+        sc.plants,
+        sc.agreement_target,
+        sc.samples
     );
     crc(text.as_bytes())
 }

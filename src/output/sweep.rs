@@ -16,10 +16,11 @@
 
 use super::plots::{sweep_plot, PlotError, SweepSeries};
 use super::report::Report;
+use crate::analysis::sizing::sized_job;
 use crate::analysis::{analyze_job, FigureDef, FigureId, FIGURES};
 use crate::plant::{registry, PlantKind};
 use crate::run::sweep::{Plan, Variant};
-use crate::run::{run_job, Mode, RunError, Stop};
+use crate::run::{Mode, RunError, Stop};
 use crate::scenario::Scenario;
 use std::path::PathBuf;
 
@@ -30,7 +31,7 @@ pub const MAX_CURVES_PER_PLANT: usize = 6;
 /// A variant's outcome: its report, or why its run failed.
 pub type Outcome = Result<Report, String>;
 
-/// The report of one variant: [`run_job`], [`analyze_job`], [`Report::of`], exactly what
+/// The report of one variant: [`sized_job`], [`analyze_job`], [`Report::of`], exactly what
 /// `freefloat run` reports for the same scenario. `stop` is asked between samples.
 pub fn variant_report(
     sc: &Scenario,
@@ -38,7 +39,7 @@ pub fn variant_report(
     mode: Mode,
     stop: impl Fn() -> bool + Sync,
 ) -> Result<Report, RunError> {
-    let job = run_job(sc, engines, mode, |_, _| {
+    let (job, sizing) = sized_job(sc, engines, mode, &stop, |_, _| {
         if stop() {
             Err(Stop::Interrupted)
         } else {
@@ -46,7 +47,7 @@ pub fn variant_report(
         }
     })?;
     let analyses = analyze_job(sc, &job);
-    Ok(Report::of(sc, &job, &analyses))
+    Ok(Report::of(sc, &job, &analyses).with_sizing(sizing))
 }
 
 /// The headline figures, in registry order.

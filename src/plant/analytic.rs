@@ -13,7 +13,7 @@
 //! sample instead of `4 substeps`. The covariance is what the suite's
 //! `gjm_is_covariant_under_rigid_motion_of_the_scene` checks.
 
-use super::{Plant, PlantError, PlantKind, Readings, Role};
+use super::{Plant, PlantError, PlantKind, Readings, Role, Sizing};
 use crate::algorithms::gjm::{
     object_twist, object_twist_prepared, prepare_configuration, GjmWorkspace,
 };
@@ -32,6 +32,10 @@ pub static ANALYTIC: PlantKind = PlantKind {
     build: |sys, initial, s| Ok(Box::new(AnalyticPlant::new(sys, initial, &s.analytic))),
     settings: |s| serde_json::json!({ "substeps": s.analytic.substeps }),
     set_substeps: |s, n| s.analytic.substeps = n,
+    sizing: Sizing::Fixed {
+        why: "the reference: its substeps are its own setting",
+        auto: |_| false,
+    },
 };
 
 /// Settings of the analytic plant.

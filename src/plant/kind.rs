@@ -47,8 +47,32 @@ pub struct PlantKind {
     /// says which of its settings matter for the drive it runs (a JSON value, so the report
     /// needs no type of any plant).
     pub settings: fn(&PlantSettings) -> serde_json::Value,
-    /// Sets the substeps per sample this plant runs with (the convergence study's ladder).
+    /// Sets the substeps per sample this plant runs with, exactly (no `"auto"` after it): the
+    /// convergence study's ladder, a pilot's level, `--substeps`.
     pub set_substeps: fn(&mut PlantSettings, usize),
+    /// How `substeps = "auto"` sizes this plant.
+    pub sizing: Sizing,
+}
+
+/// How a plant's substeps are sized when its settings say `substeps = "auto"`.
+#[derive(Debug, Clone, Copy)]
+pub enum Sizing {
+    /// By pilot runs: the first at `first_pilot` substeps, the second at twice that; `auto`
+    /// says whether the plant's settings ask for it.
+    Pilots {
+        /// Substeps of the first (cheapest) pilot run.
+        first_pilot: usize,
+        /// Whether the settings say `substeps = "auto"`.
+        auto: fn(&PlantSettings) -> bool,
+    },
+    /// Not sized by its step: the plant runs at the count its settings give, for the reason
+    /// stated (the report prints it when `auto` says the settings asked for sizing).
+    Fixed {
+        /// Why the step does not size it.
+        why: &'static str,
+        /// Whether the settings say `substeps = "auto"`.
+        auto: fn(&PlantSettings) -> bool,
+    },
 }
 
 impl std::fmt::Debug for PlantKind {
@@ -60,6 +84,15 @@ impl std::fmt::Debug for PlantKind {
 impl PartialEq for PlantKind {
     fn eq(&self, other: &Self) -> bool {
         self.name == other.name
+    }
+}
+
+impl Sizing {
+    /// Whether `settings` ask for this plant to be sized (`substeps = "auto"`).
+    pub fn asked(&self, settings: &PlantSettings) -> bool {
+        match self {
+            Sizing::Pilots { auto, .. } | Sizing::Fixed { auto, .. } => auto(settings),
+        }
     }
 }
 

@@ -11,7 +11,7 @@ pub mod mujoco;
 pub mod rapier;
 pub mod registry;
 
-pub use kind::{PlantKind, PlantSettings, Role};
+pub use kind::{PlantKind, PlantSettings, Role, Sizing};
 
 use crate::algorithms::NumericError;
 use crate::model::System;

@@ -5,7 +5,7 @@
 use super::harness::{run, Drive, RunError, Stop};
 use super::matched::{matched_runs, MatchedRuns};
 use super::trajectory::Trajectory;
-use crate::plant::{registry, Plant, PlantKind, Role};
+use crate::plant::{registry, Plant, PlantKind, PlantSettings, Role};
 use crate::scenario::Scenario;
 
 /// How the engine plants are driven.
@@ -37,6 +37,9 @@ pub struct Job {
     /// For each trajectory, the reference plant under its joint motion (the error budget);
     /// `None` for the reference itself.
     pub matched: Vec<Option<MatchedRuns>>,
+    /// The settings each trajectory's plant was built with (for the engines sized by
+    /// `substeps = "auto"`, with the count chosen for it).
+    pub settings: Vec<PlantSettings>,
     /// The samples at which every plant was probed.
     pub probe_samples: Vec<usize>,
     /// Wall-clock time of the simulation \[s\].
@@ -48,7 +51,9 @@ pub fn probe_samples(n: usize) -> Vec<usize> {
     vec![0, n / 2, n]
 }
 
-/// Runs `sc` on the reference plant and on `engines`, closed loop (each plant with its own
+/// Runs `sc` on the reference plant and on `engines`, each at the count its settings give
+/// (`substeps = "auto"` is resolved a layer up, by `analysis::sizing::sized_job`, which the
+/// commands use; here an "auto" engine runs at its section's default count), closed loop (each plant with its own
 /// controller) or, in [`Mode::Replay`], the engines open loop on the reference run's joint
 /// rates. Every plant is probed at the first, middle and last sample. `observe(plant, k)` sees
 /// each sample of each plant (plants numbered as the job's trajectories) and may stop the run.
@@ -58,32 +63,97 @@ pub fn run_job(
     mode: Mode,
     observe: impl Fn(usize, usize) -> Result<(), Stop> + Sync,
 ) -> Result<Job, RunError> {
+    let engines: Vec<EngineRun> = engines
+        .iter()
+        .map(|&kind| EngineRun {
+            kind,
+            settings: sc.plants.clone(),
+            finished: None,
+        })
+        .collect();
+    run_job_with(sc, engines, mode, observe)
+}
+
+/// One engine plant of a job: its kind, the settings it is built with, and its run if that is
+/// already done (a pilot run of `substeps = "auto"` that met the target is the run).
+#[derive(Debug, Clone)]
+pub struct EngineRun {
+    /// The plant.
+    pub kind: &'static PlantKind,
+    /// Its settings.
+    pub settings: PlantSettings,
+    /// Its finished run under the job's drive and probes, if it has one.
+    pub finished: Option<Trajectory>,
+}
+
+/// [`run_job`] with each engine's own settings; an engine with a finished run is not run
+/// again (its samples are not observed again either).
+pub fn run_job_with(
+    sc: &Scenario,
+    engines: Vec<EngineRun>,
+    mode: Mode,
+    observe: impl Fn(usize, usize) -> Result<(), Stop> + Sync,
+) -> Result<Job, RunError> {
     use rayon::prelude::*;
     let probe_at = probe_samples(sc.samples());
-    let build = |k: &PlantKind| k.build(&sc.system, &sc.initial, &sc.plants);
-    let mut plants: Vec<Box<dyn Plant>> = std::iter::once(registry::reference())
-        .chain(engines.iter().copied())
-        .map(build)
-        .collect::<Result<_, _>>()?;
+    let reference = registry::reference();
+    let mut settings = vec![sc.plants.clone()];
+    settings.extend(engines.iter().map(|e| e.settings.clone()));
+    let mut plants: Vec<Box<dyn Plant>> = Vec::new();
+    // Plant `i` of the job is trajectory `i`; `slots[i]` is its index among the plants run.
+    let mut slots = Vec::new();
+    let mut finished = vec![None];
+    for (i, e) in std::iter::once((reference, None))
+        .chain(engines.into_iter().map(|e| (e.kind, e.finished)))
+        .enumerate()
+    {
+        match e.1 {
+            Some(t) => {
+                slots.push(None);
+                finished.push(Some(t));
+            }
+            None => {
+                slots.push(Some(plants.len()));
+                plants.push(e.0.build(&sc.system, &sc.initial, &settings[i])?);
+                if i > 0 {
+                    finished.push(None);
+                }
+            }
+        }
+    }
+    // Observed by job plant index.
+    let job_index: Vec<usize> = slots
+        .iter()
+        .enumerate()
+        .filter_map(|(i, s)| s.map(|_| i))
+        .collect();
     let started = std::time::Instant::now();
     let mut refs: Vec<&mut dyn Plant> = plants
         .iter_mut()
         .map(|p| &mut **p as &mut dyn Plant)
         .collect();
-    let trajectories = match mode {
+    let ran = match mode {
         Mode::Replay => {
             let (reference, engines) = refs.split_at_mut(1);
             let mut out = run(sc, reference, &Drive::ClosedLoop, &probe_at, &observe)?;
             if !engines.is_empty() {
                 let drive = Drive::Replay(out[0].applied_rates());
-                // The engines are plants 1.. of the job.
-                let shifted = |i: usize, k: usize| observe(i + 1, k);
+                let shifted = |i: usize, k: usize| observe(job_index[i + 1], k);
                 out.extend(run(sc, engines, &drive, &probe_at, shifted)?);
             }
             out
         }
-        Mode::ClosedLoop => run(sc, &mut refs, &Drive::ClosedLoop, &probe_at, &observe)?,
+        Mode::ClosedLoop => {
+            let shifted = |i: usize, k: usize| observe(job_index[i], k);
+            run(sc, &mut refs, &Drive::ClosedLoop, &probe_at, shifted)?
+        }
     };
+    let mut ran = ran.into_iter();
+    let trajectories: Vec<Trajectory> = finished
+        .into_iter()
+        .map(|f| f.or_else(|| ran.next()))
+        .collect::<Option<_>>()
+        .expect("one trajectory per plant of the job");
     let wall_time = started.elapsed().as_secs_f64();
     let matched = trajectories
         .par_iter()
@@ -96,6 +166,7 @@ pub fn run_job(
         trajectories,
         mode,
         matched,
+        settings,
         probe_samples: probe_at,
         wall_time,
     })

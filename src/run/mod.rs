@@ -13,7 +13,7 @@ pub mod studies;
 pub mod sweep;
 pub mod trajectory;
 
-pub use harness::{run, Drive, RunError, Stop};
-pub use job::{run_job, Job, Mode};
+pub use harness::{run, run_reference, Drive, RunError, Stop};
+pub use job::{probe_samples, run_job, run_job_with, EngineRun, Job, Mode};
 pub use matched::{matched_runs, MatchedRuns};
 pub use trajectory::{Sample, Trajectory};

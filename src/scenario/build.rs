@@ -3,7 +3,7 @@
 //! and structural rules themselves live in the model, which reports the element at fault and
 //! is translated back to the file's field here.
 
-use super::format::{RawLink, RawRobot, RawScenario, RawTask};
+use super::format::{RawLink, RawRobot, RawScenario, RawSubsteps, RawTask};
 use super::read::MESHES_MAX_BYTES;
 use super::urdf::{self, combine, ImportOptions, ImportedRobot};
 use super::Scenario;
@@ -280,6 +280,10 @@ pub const MAX_SAMPLES: usize = 500_000;
 /// substeps of 1 000 PGS iterations on `rorr`'s impulse plant: 100 s); Ctrl-C does not wait
 /// for it (the command ends itself half a second after the signal, removing what it staged).
 pub const MAX_SUBSTEPS: usize = 10_000;
+
+/// The default agreement target (`engine.target`): the median relative GJM prediction error
+/// and both momentum drifts (relative to their scales) at most 1e-5.
+pub const AGREEMENT_TARGET: f64 = 1e-5;
 
 /// Most joints (coordinates) a model may have: space robots have 6 to 50, two humanoids with
 /// their hands about 120; a 5 000-joint chain is a mistake or an attack, refused before
@@ -719,16 +723,34 @@ pub(crate) fn build(
     one_grasp_per_robot(&system, &initial, &urdf_files, &raw.robots)?;
     let space = validate_task(&raw.task, &system)?;
     let control = control_config(&raw, &system, space, delays)?;
+    // `"auto"` keeps the default count: the one a plant not sized by its step runs at.
+    let count = |s: RawSubsteps, default: usize| match s {
+        RawSubsteps::Count(n) => (n, false),
+        RawSubsteps::Auto => (default, true),
+    };
+    let (substeps, auto_substeps) = count(raw.engine.substeps, EngineSettings::default().substeps);
     let engine = EngineSettings {
-        substeps: raw.engine.substeps,
+        substeps,
+        auto_substeps,
         pgs_iterations: raw.engine.pgs_iterations,
         motor_gain: raw.engine.motor_gain,
         drive: raw.engine.drive,
     };
     engine.validate().map_err(field_of)?;
+    let t = raw.engine.target;
+    // Below 1e-13 no engine can show agreement (the figures' own round-off); above 1 a relative
+    // figure means nothing.
+    if !(t.is_finite() && (1e-13..=1.0).contains(&t)) {
+        return Err(FieldError::new(
+            "engine.target",
+            format!("must be a relative agreement between 1e-13 and 1, got {t}"),
+        ));
+    }
+    let (substeps, auto_substeps) = count(raw.mujoco.substeps, MujocoSettings::default().substeps);
     let mujoco = MujocoSettings {
         integrator: raw.mujoco.integrator,
-        substeps: raw.mujoco.substeps,
+        substeps,
+        auto_substeps,
         drive: raw.mujoco.drive,
         kv: raw.mujoco.kv,
     };
@@ -786,6 +808,7 @@ pub(crate) fn build(
             engine,
             mujoco,
         },
+        agreement_target: raw.engine.target,
         samples,
         source,
         origin: origin.to_path_buf(),

@@ -114,6 +114,8 @@ impl Scenario {
         match lookup(&table, &segs)? {
             Some(toml::Value::Integer(i)) => field(NumberKind::Integer, Some(*i as f64)),
             Some(toml::Value::Float(x)) => field(NumberKind::Real, Some(*x)),
+            // A count that is "auto" until a number is put there (`engine.substeps`).
+            Some(toml::Value::String(s)) if s == "auto" => field(NumberKind::Integer, None),
             Some(v) => Err(format!("holds {}, not a number", kind(v))),
             // An optional field left out, or no field at all: the format says which, and what
             // it takes, when a number is put there.

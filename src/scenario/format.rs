@@ -445,6 +445,60 @@ pub struct RawScenario {
     pub mujoco: RawMujoco,
 }
 
+/// Substeps per sample as a scenario writes them: a count, or `"auto"` (the fewest that meet
+/// `engine.target`, from pilot runs: `analysis::sizing`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum RawSubsteps {
+    /// This many substeps per sample.
+    Count(usize),
+    /// Sized by pilot runs.
+    Auto,
+}
+
+impl Serialize for RawSubsteps {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        match self {
+            RawSubsteps::Count(n) => s.serialize_u64(*n as u64),
+            RawSubsteps::Auto => s.serialize_str("auto"),
+        }
+    }
+}
+
+impl<'de> Deserialize<'de> for RawSubsteps {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct V;
+        impl serde::de::Visitor<'_> for V {
+            type Value = RawSubsteps;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str("a number of substeps per sample or \"auto\"")
+            }
+            fn visit_u64<E: serde::de::Error>(self, n: u64) -> Result<RawSubsteps, E> {
+                usize::try_from(n)
+                    .map(RawSubsteps::Count)
+                    .map_err(|_| E::custom(format!("{n} substeps is out of range")))
+            }
+            fn visit_i64<E: serde::de::Error>(self, n: i64) -> Result<RawSubsteps, E> {
+                u64::try_from(n)
+                    .map_err(|_| {
+                        E::custom(format!(
+                            "{n}: a number of substeps per sample is at least 1 (or \"auto\")"
+                        ))
+                    })
+                    .and_then(|n| self.visit_u64(n))
+            }
+            fn visit_str<E: serde::de::Error>(self, s: &str) -> Result<RawSubsteps, E> {
+                match s {
+                    "auto" => Ok(RawSubsteps::Auto),
+                    _ => Err(E::custom(format!(
+                        "\"{s}\": expected a number of substeps per sample or \"auto\""
+                    ))),
+                }
+            }
+        }
+        d.deserialize_any(V)
+    }
+}
+
 /// The `[mujoco]` section: settings of the MuJoCo plant.
 #[derive(Debug, Clone, Copy, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
@@ -452,9 +506,10 @@ pub struct RawMujoco {
     /// `euler`, `implicitfast` or `rk4`.
     #[serde(default = "default_mujoco_integrator")]
     pub integrator: Integrator,
-    /// MuJoCo steps per controller sample.
-    #[serde(default = "default_mujoco_substeps")]
-    pub substeps: usize,
+    /// MuJoCo steps per controller sample, or `"auto"` (the default: the fewest that meet
+    /// `engine.target`).
+    #[serde(default = "default_auto")]
+    pub substeps: RawSubsteps,
     /// `kinematic` (rates prescribed) or `motor` (velocity actuators).
     #[serde(default = "default_mujoco_drive")]
     pub drive: JointDrive,
@@ -466,8 +521,8 @@ pub struct RawMujoco {
 fn default_mujoco_integrator() -> Integrator {
     MujocoSettings::default().integrator
 }
-fn default_mujoco_substeps() -> usize {
-    MujocoSettings::default().substeps
+fn default_auto() -> RawSubsteps {
+    RawSubsteps::Auto
 }
 fn default_mujoco_drive() -> JointDrive {
     MujocoSettings::default().drive
@@ -481,7 +536,7 @@ impl Default for RawMujoco {
         let d = MujocoSettings::default();
         Self {
             integrator: d.integrator,
-            substeps: d.substeps,
+            substeps: RawSubsteps::Auto,
             drive: d.drive,
             kv: d.kv,
         }
@@ -492,9 +547,15 @@ impl Default for RawMujoco {
 #[derive(Debug, Clone, Copy, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct RawEngine {
-    /// Substeps per controller sample.
-    #[serde(default = "default_substeps")]
-    pub substeps: usize,
+    /// Substeps per controller sample, or `"auto"` (the default): the fewest with which the
+    /// plants that are sized by their step (the multibody) meet `target`, from pilot runs.
+    /// The impulse-joint plant runs at the count given, or at 33 with `"auto"`.
+    #[serde(default = "default_auto")]
+    pub substeps: RawSubsteps,
+    /// The agreement target every engine is sized to and judged by: the median relative GJM
+    /// prediction error and both relative momentum drifts at most this.
+    #[serde(default = "default_target")]
+    pub target: f64,
     /// PGS iterations inside each substep.
     #[serde(default = "default_pgs")]
     pub pgs_iterations: usize,
@@ -511,8 +572,8 @@ fn default_drive() -> JointDrive {
     EngineSettings::default().drive
 }
 
-fn default_substeps() -> usize {
-    EngineSettings::default().substeps
+fn default_target() -> f64 {
+    super::AGREEMENT_TARGET
 }
 fn default_pgs() -> usize {
     EngineSettings::default().pgs_iterations
@@ -525,7 +586,8 @@ impl Default for RawEngine {
     fn default() -> Self {
         let d = EngineSettings::default();
         Self {
-            substeps: d.substeps,
+            substeps: RawSubsteps::Auto,
+            target: default_target(),
             pgs_iterations: d.pgs_iterations,
             motor_gain: d.motor_gain,
             drive: d.drive,

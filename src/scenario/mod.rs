@@ -14,7 +14,9 @@ mod presets;
 pub mod read;
 pub mod urdf;
 
-pub use build::{rpy_deg, MAX_BODIES, MAX_JOINTS, MAX_SAMPLES, MAX_SUBSTEPS, MAX_VISUALS};
+pub use build::{
+    rpy_deg, AGREEMENT_TARGET, MAX_BODIES, MAX_JOINTS, MAX_SAMPLES, MAX_SUBSTEPS, MAX_VISUALS,
+};
 pub use error::ScenarioError;
 pub use fields::{canonical_path, CoordinateField, NumberField, NumberKind};
 pub use overrides::apply_override;
@@ -47,6 +49,10 @@ pub struct Scenario {
     pub control: ControlConfig,
     /// The plants' settings.
     pub plants: PlantSettings,
+    /// The agreement target (`engine.target`): the bound on each engine's median relative GJM
+    /// prediction error and relative momentum drifts that `substeps = "auto"` sizes the engines
+    /// to and the run's notes judge them by.
+    pub agreement_target: f64,
     /// Samples of the whole run (quintic plus hold).
     pub samples: usize,
     /// The text it was read from, with overrides applied (serialised back to TOML).

@@ -31,7 +31,7 @@ fn parse_value(value: &str) -> Result<toml::Value, String> {
 
 /// Puts `value` in `slot`, which holds the field's current value (written or defaulted): the
 /// field keeps its kind (a number stays a number, a table cannot be replaced by anything,
-/// not even another table: set its fields one by one).
+/// not even another table: set its fields one by one), but for a count that may be `"auto"`.
 fn assign(slot: &mut toml::Value, value: toml::Value, path: &str) -> Result<(), String> {
     let ok = match (&*slot, &value) {
         (toml::Value::Table(_), _) => {
@@ -42,6 +42,14 @@ fn assign(slot: &mut toml::Value, value: toml::Value, path: &str) -> Result<(), 
         (toml::Value::Float(_), toml::Value::Integer(i)) => {
             *slot = toml::Value::Float(*i as f64);
             return Ok(());
+        }
+        // A count that may also be "auto" (`engine.substeps`, `mujoco.substeps`): the word and
+        // a number take each other's place; the field's own rules judge the value.
+        (toml::Value::Integer(_), toml::Value::String(w))
+        | (toml::Value::String(w), toml::Value::Integer(_))
+            if w == "auto" || matches!(&*slot, toml::Value::String(s) if s == "auto") =>
+        {
+            true
         }
         (a, b) => kind(a) == kind(b),
     };

@@ -410,7 +410,7 @@ fn the_command_line_fits_80_columns_and_says_what_it_means() {
     std::fs::remove_dir_all(&dir).ok();
 }
 
-/// A run whose engine misses the 1e-5 agreement target (R-O at the shipped 33 substeps: the
+/// A run whose engine misses the 1e-5 agreement target (R-O at the old fixed 33 substeps: the
 /// multibody's drifts 1.4e-5 and 2.9e-5) says so after the table, within 80 columns, naming the
 /// figures and the `converge` command that sizes the substeps; `--json` carries the same note;
 /// a run that meets it (R-O-R) has none.
@@ -419,7 +419,16 @@ fn a_run_short_of_the_agreement_target_says_so_and_how_to_fix_it() {
     let dir = std::env::temp_dir().join(format!("freefloat-notes-{}", std::process::id()));
     let d = dir.to_str().unwrap();
     let run = |scenario: &str, json: bool| {
-        let mut args = vec!["run", scenario, "--out", d, "--no-log", "--no-plots"];
+        let mut args = vec![
+            "run",
+            scenario,
+            "--out",
+            d,
+            "--no-log",
+            "--no-plots",
+            "--substeps",
+            "33",
+        ];
         if json {
             args.push("--json");
         }

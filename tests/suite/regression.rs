@@ -2,10 +2,11 @@
 //! tolerances of `validation/tolerances.toml`: the gate after a modelling change.
 
 use freefloat::analysis::analyze_job;
+use freefloat::analysis::sizing::sized_job;
 use freefloat::output::baseline::{check, outcome, table, Baseline, Outcome, Tolerances};
 use freefloat::output::report::Report;
 use freefloat::plant::registry;
-use freefloat::run::{run_job, Mode};
+use freefloat::run::Mode;
 use freefloat::scenario::Scenario;
 use std::path::Path;
 
@@ -18,8 +19,10 @@ fn regress(name: &str) {
         .unwrap_or_else(|e| panic!("no baseline for {name}: {e} (freefloat bless)"));
     let baseline: Baseline = serde_json::from_str(&text).unwrap();
     let engines: Vec<_> = registry::engines().collect();
-    let job = run_job(&sc, &engines, Mode::ClosedLoop, |_, _| Ok(())).unwrap();
-    let report = Report::of(&sc, &job, &analyze_job(&sc, &job));
+    // As `freefloat check` runs it: the engines sized by their `substeps = "auto"`.
+    let (job, sizing) =
+        sized_job(&sc, &engines, Mode::ClosedLoop, || false, |_, _| Ok(())).unwrap();
+    let report = Report::of(&sc, &job, &analyze_job(&sc, &job)).with_sizing(sizing);
     let rows = check(&baseline, &report, &tol);
     let o = outcome(&rows);
     println!("{name}: {o:?}\n{}", table(&rows, 100));
@@ -194,5 +197,6 @@ fn synthetic_report() -> Report {
         scenario: "synthetic".into(),
         settings: serde_json::json!({"plants": {"analytic": {}, "multibody": {}}}),
         plants: vec![("analytic".into(), f.clone()), ("multibody".into(), f)],
+        sizing: Vec::new(),
     }
 }

@@ -43,5 +43,14 @@ pub static MUJOCO: PlantKind = PlantKind {
             }),
         }
     },
-    set_substeps: |s, n| s.mujoco.substeps = n,
+    set_substeps: |s, n| {
+        s.mujoco.substeps = n;
+        s.mujoco.auto_substeps = false;
+    },
+    // RK4 meets the agreement target at one step per sample on the shipped scenarios: the
+    // first pilot is then the run.
+    sizing: crate::plant::Sizing::Pilots {
+        first_pilot: 1,
+        auto: |s| s.mujoco.auto_substeps,
+    },
 };

@@ -36,8 +36,12 @@ impl Integrator {
 pub struct MujocoSettings {
     /// The integrator.
     pub integrator: Integrator,
-    /// MuJoCo steps per controller sample (the timestep is the period over this).
+    /// MuJoCo steps per controller sample (the timestep is the period over this); with
+    /// `auto_substeps`, the count chosen for the run.
     pub substeps: usize,
+    /// `substeps = "auto"`: the fewest steps that meet the agreement target, from pilot runs
+    /// (`analysis::sizing`).
+    pub auto_substeps: bool,
     /// How the joints follow the command: `kinematic` (rates prescribed, the joint-only impulse
     /// and zero-joint-acceleration forces from MuJoCo's own mass matrix) or `motor` (a
     /// velocity actuator per joint).
@@ -54,6 +58,7 @@ impl Default for MujocoSettings {
         Self {
             integrator: Integrator::Rk4,
             substeps: 1,
+            auto_substeps: false,
             drive: JointDrive::Kinematic,
             kv: 1e6,
         }

@@ -10,7 +10,7 @@ use super::settings::JointDrive;
 use super::world::World;
 use crate::algorithms::kinematics::Kinematics;
 use crate::model::System;
-use crate::plant::{Plant, PlantError, PlantKind, Readings, Role};
+use crate::plant::{Plant, PlantError, PlantKind, Readings, Role, Sizing};
 use crate::state::{Momentum, State, Twist};
 use nalgebra::{DVector, Isometry3, Vector3};
 use rapier3d_f64::prelude::*;
@@ -31,7 +31,18 @@ pub static IMPULSE: PlantKind = PlantKind {
             "motor_gain": e.motor_gain,
         })
     },
-    set_substeps: |s, n| s.engine.substeps = n,
+    set_substeps: |s, n| {
+        s.engine.substeps = n;
+        s.engine.auto_substeps = false;
+    },
+    // Its joints are velocity motors solved by PGS: how far it is off is set by the PGS
+    // iterations and the motor gain as much as by the step (README, the engine table), so
+    // pilot runs in the step alone cannot size it.
+    sizing: Sizing::Fixed {
+        why: "not sized by its step: its joints are PGS-solved velocity motors, whose error \
+              the PGS iterations (engine.pgs_iterations) set as much as the substeps",
+        auto: |s| s.engine.auto_substeps,
+    },
 };
 
 /// The impulse-joint plant.

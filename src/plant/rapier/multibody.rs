@@ -37,7 +37,7 @@ use crate::algorithms::kinematics::Kinematics;
 use crate::algorithms::momentum::total_momentum;
 use crate::algorithms::NumericError;
 use crate::model::System;
-use crate::plant::{Plant, PlantError, PlantKind, Readings, Role};
+use crate::plant::{Plant, PlantError, PlantKind, Readings, Role, Sizing};
 use crate::state::{State, Twist};
 use nalgebra::{DVector, Matrix3, Matrix6, Matrix6xX, Translation3, Vector3, Vector6};
 use rapier3d_f64::prelude::*;
@@ -63,7 +63,16 @@ pub static MULTIBODY: PlantKind = PlantKind {
             }),
         }
     },
-    set_substeps: |s, n| s.engine.substeps = n,
+    set_substeps: |s, n| {
+        s.engine.substeps = n;
+        s.engine.auto_substeps = false;
+    },
+    // First order in the substep (README, the engine table): pilots at 2 and 4 substeps sit
+    // in that regime on every shipped scenario.
+    sizing: Sizing::Pilots {
+        first_pilot: 2,
+        auto: |s| s.engine.auto_substeps,
+    },
 };
 
 /// The multibody plant.

@@ -28,8 +28,13 @@ impl JointDrive {
 /// Engine settings shared by both rapier formulations.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub struct EngineSettings {
-    /// Substeps per controller sample (rapier's `num_solver_iterations`).
+    /// Substeps per controller sample (rapier's `num_solver_iterations`): the count a plant
+    /// runs with (with `auto_substeps`, the count chosen for it, or the count a plant that is
+    /// not sized by its step runs at).
     pub substeps: usize,
+    /// `substeps = "auto"`: each plant that is sized by its step gets the fewest substeps that
+    /// meet the agreement target, from pilot runs (`analysis::sizing`).
+    pub auto_substeps: bool,
     /// PGS iterations inside each substep (rapier's `num_internal_pgs_iterations`).
     pub pgs_iterations: usize,
     /// Velocity-motor gain of every motor-driven joint (`MotorModel::AccelerationBased`)
@@ -46,6 +51,7 @@ impl Default for EngineSettings {
         // drive (median GJM prediction error and momentum drift <= 1e-5; README, results).
         Self {
             substeps: 33,
+            auto_substeps: false,
             pgs_iterations: 8,
             motor_gain: 1e5,
             drive: JointDrive::Kinematic,

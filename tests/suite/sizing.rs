@@ -1,0 +1,172 @@
+//! `substeps = "auto"` (issue 20 item 1): each engine sized to the agreement target by pilot
+//! runs, on the 3-D `spatial` scenario (three robots, a full twist task about a skew axis),
+//! shortened to 3 s of motion and 0.5 s of hold so that a test runs in seconds.
+
+use super::support::{own_figures, preset};
+use freefloat::analysis::sizing::{sized_job, Choice, SIZED_BY};
+use freefloat::analysis::FigureId;
+use freefloat::plant::rapier::{IMPULSE, MULTIBODY};
+use freefloat::run::{run_job, Mode, Stop};
+use freefloat::scenario::Scenario;
+
+fn spatial(set: &[&str]) -> Scenario {
+    let mut all = vec!["task.duration=3", "task.hold=0.5", "engine.substeps=auto"];
+    all.extend_from_slice(set);
+    preset(SPATIAL, &all)
+}
+
+const SPATIAL: &str = concat!(
+    env!("CARGO_MANIFEST_DIR"),
+    "/validation/scenarios/spatial.toml"
+);
+
+fn go(_: usize, _: usize) -> Result<(), Stop> {
+    Ok(())
+}
+
+/// The sized multibody meets the target, its fit predicts its figures, and its count is the
+/// fewest: fewer substeps miss.
+///
+/// - The fitted orders are rapier's first order: within 0.02 of 1 (measured 1.000 to three
+///   digits on every shipped scenario; a pilot outside the asymptotic range would show here).
+/// - Each figure the fit predicts at the chosen count is within 2% of the run's own (measured
+///   to 0.1%): a fit worse than the 5% margin would let a run miss the target.
+/// - Every agreement figure of the run meets the target: what "auto" promises.
+/// - At 85% of the fitted (unraised) count, the decisive figure misses: the count is not
+///   oversized by more than the margin (a first-order figure at 0.85 of the count is 1/0.85 =
+///   1.18 times the target).
+#[test]
+fn auto_sizes_the_multibody_to_the_fewest_substeps_that_meet_the_target() {
+    let sc = spatial(&[]);
+    let target = sc.agreement_target;
+    assert_eq!(target, 1e-5, "the shipped target");
+    let (job, sizing) = sized_job(&sc, &[&MULTIBODY], Mode::ClosedLoop, || false, go).unwrap();
+    assert_eq!(sizing.len(), 1);
+    let z = &sizing[0];
+    println!("{}: {} substeps: {}", z.plant, z.substeps, z.why);
+    assert_eq!(z.choice, Choice::Fitted);
+    assert_eq!(
+        z.pilots.iter().map(|p| p.substeps).collect::<Vec<_>>(),
+        [2, 4]
+    );
+    let figures = own_figures(&sc, &job.trajectories[1]);
+    for (i, id) in SIZED_BY.iter().enumerate() {
+        let p = z.orders[i].expect("every figure has an order");
+        let (want, got) = (z.predicted[i].unwrap(), figures.value(*id));
+        println!(
+            "{}: order {p:.4}, predicted {want:.4e}, run {got:.4e}",
+            id.name()
+        );
+        assert!((p - 1.0).abs() < 0.02, "{}: order {p}", id.name());
+        assert!(
+            ((want - got) / got).abs() < 0.02,
+            "{}: {want} vs {got}",
+            id.name()
+        );
+        assert!(got <= target, "{}: {got} above the target", id.name());
+    }
+    let settings = &job.settings[1];
+    assert_eq!(settings.engine.substeps, z.substeps);
+    assert!(!settings.engine.auto_substeps, "the plant ran at a count");
+
+    let fitted = z.needed.iter().flatten().copied().max().unwrap();
+    let decisive = SIZED_BY[z.needed.iter().position(|&n| n == Some(fitted)).unwrap()];
+    let fewer = (fitted as f64 * 0.85).floor() as usize;
+    let n = fewer.to_string();
+    let sc_fewer = spatial(&[&format!("engine.substeps={n}")]);
+    let job = run_job(&sc_fewer, &[&MULTIBODY], Mode::ClosedLoop, go).unwrap();
+    let v = own_figures(&sc_fewer, &job.trajectories[1]).value(decisive);
+    println!("at {fewer} substeps {}: {v:.4e}", decisive.name());
+    assert!(v > target, "{}: {v} at {fewer} substeps", decisive.name());
+}
+
+/// A pilot that meets the target is the run: with `engine.target = 1e-2` the first pilot (2
+/// substeps) meets it, and the job's multibody trajectory is that of a run at 2 substeps bit for
+/// bit (the same plant, drive and probes; nothing is run twice). The impulse-joint plant is not
+/// sized and says why; a fixed count asks for no sizing.
+#[test]
+fn a_pilot_that_meets_the_target_is_the_run_and_a_fixed_count_is_not_sized() {
+    let sc = spatial(&["engine.target=1e-2"]);
+    let (job, sizing) =
+        sized_job(&sc, &[&MULTIBODY, &IMPULSE], Mode::ClosedLoop, || false, go).unwrap();
+    let z = &sizing[0];
+    println!("first pilot: {:?}", z.pilots[0]);
+    assert_eq!((z.choice, z.substeps), (Choice::PilotMet, 2), "{}", z.why);
+    assert_eq!(sizing[1].choice, Choice::NotSized);
+    assert!(
+        sizing[1].why.contains("pgs_iterations"),
+        "{}",
+        sizing[1].why
+    );
+    assert_eq!(
+        job.settings[2].engine.substeps, 33,
+        "impulse at the default"
+    );
+
+    let fixed = spatial(&["engine.target=1e-2", "engine.substeps=2"]);
+    let (again, none) = sized_job(&fixed, &[&MULTIBODY], Mode::ClosedLoop, || false, go).unwrap();
+    assert!(none.is_empty(), "a count is not sized");
+    let (a, b) = (&job.trajectories[1], &again.trajectories[1]);
+    assert_eq!(a.samples.len(), b.samples.len());
+    for (x, y) in a.samples.iter().zip(&b.samples) {
+        assert_eq!(x.state, y.state, "sample {}", x.k);
+        assert_eq!(x.applied, y.applied, "sample {}", x.k);
+    }
+    assert_eq!(
+        a.probes.len(),
+        b.probes.len(),
+        "the pilot was probed as a run"
+    );
+    let figure = FigureId::GjmPredictionErrorMedian;
+    assert_eq!(
+        own_figures(&sc, a).value(figure),
+        own_figures(&fixed, b).value(figure)
+    );
+}
+
+/// In a replay the pilots replay the reference's rates too: the sized run is a replay.
+#[test]
+fn a_replay_is_sized_under_the_replay() {
+    let sc = spatial(&["engine.target=1e-2"]);
+    let (job, sizing) = sized_job(&sc, &[&MULTIBODY], Mode::Replay, || false, go).unwrap();
+    assert_eq!(
+        (sizing[0].choice, sizing[0].substeps),
+        (Choice::PilotMet, 2)
+    );
+    let replay = run_job(
+        &spatial(&["engine.target=1e-2", "engine.substeps=2"]),
+        &[&MULTIBODY],
+        Mode::Replay,
+        go,
+    )
+    .unwrap();
+    let (a, b) = (&job.trajectories[1], &replay.trajectories[1]);
+    for (x, y) in a.samples.iter().zip(&b.samples) {
+        assert_eq!(
+            x.applied, y.applied,
+            "the reference's rates, sample {}",
+            x.k
+        );
+        assert_eq!(x.state, y.state, "sample {}", x.k);
+    }
+}
+
+/// `substeps` takes a count or "auto", and `engine.target` a relative agreement: anything else
+/// is refused naming the field and the rule.
+#[test]
+fn bad_substeps_and_targets_are_refused_by_name() {
+    for (set, field, rule) in [
+        ("engine.substeps=fast", "engine.substeps", "\"auto\""),
+        ("mujoco.substeps=-3", "mujoco.substeps", "at least 1"),
+        ("engine.target=0", "engine.target", "between 1e-13 and 1"),
+        ("engine.target=2", "engine.target", "between 1e-13 and 1"),
+        ("engine.target=nan", "engine.target", "between 1e-13 and 1"),
+    ] {
+        let err = freefloat::scenario::load(SPATIAL, &[set.to_string()])
+            .err()
+            .unwrap_or_else(|| panic!("{set} is refused"))
+            .to_string();
+        println!("{set}: {err}");
+        assert!(err.contains(field) && err.contains(rule), "{set}: {err}");
+    }
+}
