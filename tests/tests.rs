@@ -66,6 +66,10 @@ mod hostile_outputs;
 mod architecture;
 
 /// Robots from URDF: the same robot twice, re-rooting, merging, errors, massless links, visuals.
+/// A URDF robot's links overridden in the scenario, a spacecraft bus on its base; its limits.
+#[path = "suite/urdf_links.rs"]
+mod urdf_links;
+
 #[path = "suite/urdf.rs"]
 mod urdf;
 

@@ -86,6 +86,8 @@ fn import_robot(
             ("rpy_deg", robot.rpy_deg.is_some()),
             ("angles_deg", !robot.angles_deg.is_empty()),
             ("lock", !robot.lock.is_empty()),
+            ("links", !robot.link_overrides.is_empty()),
+            ("bus", robot.bus.is_some()),
         ];
         if let Some((key, _)) = urdf_only.iter().find(|(_, given)| *given) {
             return Err(FieldError::new(
@@ -132,6 +134,25 @@ fn import_robot(
         lock: robot.lock.clone(),
         angles: robot.angles_deg.clone(),
         placeholder_inertia: robot.placeholder_inertia.unwrap_or_default(),
+        links: robot
+            .link_overrides
+            .iter()
+            .map(|(name, o)| {
+                (
+                    name.clone(),
+                    urdf::LinkOverride {
+                        mass: o.mass,
+                        com: o.com.map(Vector3::from),
+                        inertia: o.inertia.map(|i| i.matrix()),
+                    },
+                )
+            })
+            .collect(),
+        bus: robot.bus.as_ref().map(|b| urdf::Bus {
+            mass: b.mass,
+            com: Vector3::from(b.com),
+            inertia: b.inertia.matrix(),
+        }),
     };
     let imported = urdf::import(&text, &file, &opts).map_err(|e| {
         let field = match e.option {

@@ -222,6 +222,51 @@ pub struct RawRobot {
     /// the body it merges into, as Pinocchio reads it) (URDF robots).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub placeholder_inertia: Option<super::urdf::PlaceholderInertia>,
+    /// `[robot.links.<urdf link>]`: a link's `mass` \[kg\], `com` \[m, link frame\] and
+    /// `inertia` (about the centre of mass, link axes) *replacing* the URDF's, before links are
+    /// merged, as if the file had been edited (URDF robots; `--set
+    /// 'robot[0].links.base_link.mass=500'` works without the table in the file).
+    #[serde(rename = "links", default, skip_serializing_if = "BTreeMap::is_empty")]
+    pub link_overrides: BTreeMap<String, RawLinkOverride>,
+    /// `[robot.bus]`: a spacecraft bus *added* to the body holding the URDF root link (a
+    /// fixed-base arm's few-gram `world`/`base_link` becomes the spacecraft), combined by the
+    /// parallel-axis theorem; `com` and `inertia` in the root link's frame (URDF robots).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub bus: Option<RawBus>,
+}
+
+/// `[robot.links.<urdf link>]`: replacements for a URDF link's inertial; a field not given
+/// keeps the file's value.
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawLinkOverride {
+    /// Mass \[kg\], >= 0.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub mass: Option<f64>,
+    /// Centre of mass in the link frame \[m\].
+    #[serde(
+        default,
+        skip_serializing_if = "Option::is_none",
+        deserialize_with = "maybe_three"
+    )]
+    pub com: Option<[f64; 3]>,
+    /// Inertia about the centre of mass in the link frame's axes \[kg m^2\] (the URDF's
+    /// `<inertial><origin rpy>` no longer applies).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub inertia: Option<RawInertia>,
+}
+
+/// `[robot.bus]`: a spacecraft bus added to the body holding the URDF root link.
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawBus {
+    /// Mass \[kg\], > 0.
+    pub mass: f64,
+    /// Centre of mass in the URDF root link's frame \[m\]; default its origin.
+    #[serde(default, deserialize_with = "three")]
+    pub com: [f64; 3],
+    /// Inertia about the bus's own centre of mass, in the root link frame's axes \[kg m^2\].
+    pub inertia: RawInertia,
 }
 
 /// The task (Section 5.2): a rest-to-rest rotation of the task body with its interest point

@@ -77,6 +77,35 @@ pub(crate) fn segments(path: &str) -> Result<Vec<String>, String> {
     Ok(segments)
 }
 
+/// Refuses `robot[i].link[k]...` on a URDF robot, which has no `[[robot.link]]` array (its
+/// links are in its file), pointing at the fields that do set a URDF link's mass properties.
+fn urdf_link_path(table: &toml::Table, segments: &[String]) -> Result<(), String> {
+    let [robot, i, link, rest @ ..] = segments else {
+        return Ok(());
+    };
+    if robot != "robot" || link != "link" {
+        return Ok(());
+    }
+    let entry = i
+        .parse::<usize>()
+        .ok()
+        .and_then(|i| table.get("robot")?.as_array()?.get(i)?.as_table());
+    let Some(urdf) = entry.and_then(|e| e.get("urdf")).and_then(|u| u.as_str()) else {
+        return Ok(());
+    };
+    let field = match rest {
+        [_, field, ..] => field.as_str(),
+        _ => "mass",
+    };
+    Err(format!(
+        "robot[{i}] is a URDF robot (urdf = \"{urdf}\"): it has no [[robot.link]] entries, its \
+         links are the file's. Set a URDF link's mass, com or inertia with \
+         robot[{i}].links.<urdf link name>.{field} (e.g. robot[{i}].links.base_link.mass=500), \
+         or add a spacecraft bus to the URDF root's body with robot[{i}].bus.mass, .com and \
+         .inertia"
+    ))
+}
+
 /// Applies `FIELD=VALUE` to a scenario's TOML table. `FIELD` is a dotted path whose segments
 /// may index arrays (`robot[0].link[1].mass` or `robot.0.link.1.mass`); `VALUE` is a TOML value
 /// on one line, or a bare word read as a string. A field that is absent (an optional one) is
@@ -92,6 +121,7 @@ pub fn apply_override(table: &mut toml::Table, assignment: &str) -> Result<(), S
     let path = path.trim();
     let value = parse_value(value).map_err(err)?;
     let segments = segments(path).map_err(err)?;
+    urdf_link_path(table, &segments).map_err(err)?;
     let last = segments.len() - 1;
     let mut cur: &mut toml::Value = match table.get_mut(&segments[0]) {
         Some(v) => v,
@@ -117,6 +147,13 @@ pub fn apply_override(table: &mut toml::Table, assignment: &str) -> Result<(), S
                             Ok(())
                         }
                     };
+                }
+                if !t.contains_key(seg) && segments[i + 1].parse::<usize>().is_ok() {
+                    return Err(err(format!(
+                        "'{seg}' is not in the scenario, and '{}' would index it as an array: \
+                         only an array that is there can be indexed",
+                        segments[i + 1]
+                    )));
                 }
                 t.entry(seg.clone())
                     .or_insert_with(|| toml::Value::Table(toml::Table::new()))

@@ -88,6 +88,9 @@ pub enum UrdfErrorKind {
     UnknownJointKey,
     /// A locked value lies outside the joint's limits.
     LockOutOfLimits,
+    /// A `links` override names no link of the file, or gives an unphysical value; or the
+    /// `bus` is unphysical.
+    InvalidOverride,
     /// An option value is unusable (not finite, a joint both locked and given an angle).
     InvalidOption,
     /// A `<visual>`'s geometry is unusable (a mesh scale of 0, a box edge that is not > 0).
@@ -106,9 +109,10 @@ pub struct UrdfError {
     pub rule: String,
     /// Which rule.
     pub kind: UrdfErrorKind,
-    /// The scenario option the error is about (`grasp_link`, `angles_deg`, `lock`), when it is
-    /// the option rather than the file that is wrong.
-    pub option: Option<&'static str>,
+    /// The scenario option the error is about (`grasp_link`, `angles_deg`, `lock`,
+    /// `links.<link>.mass`, `bus.inertia`), when it is the option rather than the file that is
+    /// wrong.
+    pub option: Option<String>,
 }
 
 impl UrdfError {
@@ -127,8 +131,8 @@ impl UrdfError {
         }
     }
 
-    fn about(mut self, option: &'static str) -> Self {
-        self.option = Some(option);
+    fn about(mut self, option: impl Into<String>) -> Self {
+        self.option = Some(option.into());
         self
     }
 }
@@ -151,6 +155,40 @@ pub struct ImportOptions {
     pub angles: BTreeMap<String, f64>,
     /// What to do with the `<inertia>` of a link whose `<mass>` is 0 (a placeholder).
     pub placeholder_inertia: PlaceholderInertia,
+    /// Replacements of links' inertials, by URDF link name: each given field replaces the
+    /// file's value before anything is checked or merged, exactly as if the file had been
+    /// edited ([`LinkOverride`]).
+    pub links: BTreeMap<String, LinkOverride>,
+    /// A spacecraft bus added to the body holding the URDF root link ([`Bus`]).
+    pub bus: Option<Bus>,
+}
+
+/// A replacement for (part of) a URDF link's `<inertial>`: the scenario's
+/// `[robot.links.<link>]`. Each field given replaces the file's: `mass` its `<mass>`, `com` its
+/// `<inertial><origin xyz>`, `inertia` its `<inertia>`, then taken about the centre of mass in
+/// the link's own axes (the `<origin rpy>` set to zero). Fields not given keep the file's.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct LinkOverride {
+    /// Mass \[kg\].
+    pub mass: Option<f64>,
+    /// Centre of mass in the link frame \[m\].
+    pub com: Option<Vector3<f64>>,
+    /// Inertia tensor about the centre of mass in the link frame's axes \[kg m^2\].
+    pub inertia: Option<Matrix3<f64>>,
+}
+
+/// A spacecraft bus: mass properties *added* to the body that holds the URDF root link (a
+/// fixed-base arm's few-gram `world` or `base_link` becomes the spacecraft it is mounted on),
+/// the tensors combined by the parallel-axis theorem. Given in the URDF root link's frame.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Bus {
+    /// Mass \[kg\], > 0.
+    pub mass: f64,
+    /// Centre of mass in the URDF root link's frame \[m\].
+    pub com: Vector3<f64>,
+    /// Inertia tensor about the bus's own centre of mass, in the root link frame's axes
+    /// \[kg m^2\]; positive semi-definite with the triangle inequality.
+    pub inertia: Matrix3<f64>,
 }
 
 /// How a link with `<mass value="0">` and a non-zero `<inertia>` (a fixed-base or placeholder
@@ -227,7 +265,7 @@ pub fn import(
 ) -> Result<ImportedRobot, UrdfError> {
     check_nesting(urdf_text)
         .map_err(|rule| UrdfError::new(file, UrdfErrorKind::Parse, "document", rule))?;
-    let robot = urdf_rs::read_from_string(urdf_text).map_err(|e| {
+    let mut robot = urdf_rs::read_from_string(urdf_text).map_err(|e| {
         UrdfError::new(
             file,
             UrdfErrorKind::Parse,
@@ -235,6 +273,11 @@ pub fn import(
             format!("not a valid URDF document: {e}"),
         )
     })?;
+    apply_link_overrides(&mut robot, file, &opts.links)?;
+    if let Some(bus) = &opts.bus {
+        check_bus(bus, file)?;
+    }
+    let robot = robot;
     let mut warnings = Vec::new();
     let tree = Tree::build(&robot, file, &mut warnings)?;
     let grasp = *tree
@@ -295,6 +338,93 @@ pub fn import(
         placeholder: opts.placeholder_inertia,
     }
     .build(grasp, opts)
+}
+
+/// Applies the scenario's `links` overrides to the parsed file, after checking each: the link
+/// exists (not a dropped `world` either: that is checked once the tree is known, see
+/// [`Tree::build`]), the mass finite and >= 0, the centre of mass finite, the tensor finite,
+/// positive semi-definite and obeying the triangle inequality. The result is then checked as
+/// any link of the file is ([`check_link`]).
+fn apply_link_overrides(
+    robot: &mut urdf_rs::Robot,
+    file: &Path,
+    links: &BTreeMap<String, LinkOverride>,
+) -> Result<(), UrdfError> {
+    for (name, o) in links {
+        let element = format!("link '{name}'");
+        let err = |field: &str, rule: String| {
+            UrdfError::new(file, UrdfErrorKind::InvalidOverride, element.clone(), rule)
+                .about(format!("links.{name}{field}"))
+        };
+        let Some(link) = robot.links.iter_mut().find(|l| l.name == *name) else {
+            let known: Vec<&str> = robot.links.iter().map(|l| l.name.as_str()).collect();
+            return Err(err(
+                "",
+                format!(
+                    "names no link of the file (links: {}): the keys of [robot.links] are URDF \
+                     link names",
+                    known.join(", ")
+                ),
+            ));
+        };
+        if let Some(m) = o.mass {
+            if !m.is_finite() || m < 0.0 {
+                return Err(err(".mass", format!("must be finite and >= 0 kg, got {m}")));
+            }
+            link.inertial.mass.value = m;
+        }
+        if let Some(c) = o.com {
+            if !c.iter().all(|x| x.is_finite()) {
+                return Err(err(
+                    ".com",
+                    format!("must be finite, got [{}, {}, {}]", c.x, c.y, c.z),
+                ));
+            }
+            link.inertial.origin.xyz = urdf_rs::Vec3([c.x, c.y, c.z]);
+        }
+        if let Some(i) = o.inertia {
+            if !i.iter().all(|x| x.is_finite()) {
+                return Err(err(".inertia", "must be finite".into()));
+            }
+            validate_part_inertia(&i).map_err(|rule| err(".inertia", rule))?;
+            link.inertial.origin.rpy = urdf_rs::Vec3([0.0; 3]);
+            link.inertial.inertia = urdf_rs::Inertia {
+                ixx: i[(0, 0)],
+                ixy: i[(0, 1)],
+                ixz: i[(0, 2)],
+                iyy: i[(1, 1)],
+                iyz: i[(1, 2)],
+                izz: i[(2, 2)],
+            };
+        }
+    }
+    Ok(())
+}
+
+/// Checks a bus: mass finite and > 0, centre of mass finite, tensor finite, positive
+/// semi-definite and obeying the triangle inequality (the body it joins is checked as every
+/// body is, by the model).
+fn check_bus(bus: &Bus, file: &Path) -> Result<(), UrdfError> {
+    let err = |field: &str, rule: String| {
+        UrdfError::new(file, UrdfErrorKind::InvalidOverride, "bus", rule)
+            .about(format!("bus.{field}"))
+    };
+    if !bus.mass.is_finite() || bus.mass <= 0.0 {
+        return Err(err(
+            "mass",
+            format!(
+                "must be finite and > 0 kg, got {} (a bus adds mass to the URDF root's body)",
+                bus.mass
+            ),
+        ));
+    }
+    if !bus.com.iter().all(|x| x.is_finite()) {
+        return Err(err("com", "must be finite".into()));
+    }
+    if !bus.inertia.iter().all(|x| x.is_finite()) {
+        return Err(err("inertia", "must be finite".into()));
+    }
+    validate_part_inertia(&bus.inertia).map_err(|rule| err("inertia", rule))
 }
 
 /// Deepest element nesting a URDF may have. A URDF nests 5 deep (`robot`, `link`, `visual`,
@@ -1072,10 +1202,18 @@ impl Builder<'_> {
         }
         debug_assert_eq!(group_order.len(), groups.len(), "the groups form a tree");
 
-        let bodies: Vec<Body> = group_order
+        let mut bodies: Vec<Body> = group_order
             .iter()
             .map(|&g| self.body(&groups[g], &in_body))
             .collect();
+        if let Some(bus) = &opts.bus {
+            let root = tree.order[0];
+            add_bus(
+                &mut bodies[body_of_group[group_of[root]]],
+                bus,
+                &in_body[root],
+            );
+        }
         let joints: Vec<Joint> = new_joints
             .iter()
             .zip(&coords)
@@ -1375,6 +1513,27 @@ pub fn combine(parts: &[(f64, Vector3<f64>, Matrix3<f64>)]) -> (f64, Vector3<f64
     }
     // Exactly symmetric, whatever the rounding.
     (mass, com, 0.5 * (inertia + inertia.transpose()))
+}
+
+/// Adds `bus` (given in the frame `root`, the URDF root link's pose in the body frame) to
+/// `body`: masses summed, centres of mass combined, tensors rotated into the body axes and
+/// moved to the common centre of mass ([`combine`]). A placeholder tensor kept on a massless
+/// body (no mass, so no parallel-axis term) is carried over as it is.
+fn add_bus(body: &mut Body, bus: &Bus, root: &Isometry3<f64>) {
+    let r = root.rotation.to_rotation_matrix();
+    let com = root.transform_point(&bus.com.into()).coords;
+    let inertia = r.matrix() * bus.inertia * r.matrix().transpose();
+    let (mass, com, inertia) = if body.mass == 0.0 {
+        (bus.mass, com, inertia + body.inertia)
+    } else {
+        combine(&[
+            (body.mass, body.com, body.inertia),
+            (bus.mass, com, inertia),
+        ])
+    };
+    body.mass = mass;
+    body.com = com;
+    body.inertia = 0.5 * (inertia + inertia.transpose());
 }
 
 /// A URDF `<origin xyz rpy>` as an isometry: translation `xyz`, rotation

@@ -1,0 +1,316 @@
+//! A URDF robot's links overridden from the scenario, and a spacecraft bus given to its
+//! placeholder base (issue 21 item 3), on the shipped `validation/robots/placeholder_base_arm.urdf`
+//! (a fixed-base style arm: a massless `world` fixed to a 5 g `base_link`).
+//!
+//! * **An override is an edit of the file.** `[robot.links.<link>]` (here through `--set`, the
+//!   table absent from the file) gives the same bodies, to the bit, as the URDF edited by hand
+//!   to the same values: it replaces the parsed inertial before anything is checked or merged.
+//! * **A bus is a parallel-axis sum.** `[robot.bus]` on the placeholder base gives the same J*
+//!   (1e-12 of its largest entry) as a URDF whose base_link carries the bus already, its
+//!   inertial combined here by hand; and it moves J* (a 500 kg bus against 5 g: by more than
+//!   10 % of its largest entry), so the comparison can fail.
+//! * Errors name the scenario, the field (`robot[0].links.<link>.mass`, `robot[0].bus.mass`),
+//!   the URDF file and the rule with the value; `robot[0].link[0].mass` on a URDF robot points
+//!   at `robot[0].links.<urdf link>.mass`.
+//! * The scenario echoed into a run's outputs carries the overrides and reads back to the same
+//!   system.
+
+use crate::support;
+use freefloat::algorithms::gjm::{gjm, GjmWorkspace};
+use freefloat::algorithms::kinematics::Kinematics;
+use freefloat::model::System;
+use freefloat::scenario::Scenario;
+use freefloat::state::State;
+use nalgebra::{Isometry3, Matrix3, Matrix6xX, Translation3, UnitQuaternion, Vector3};
+use std::path::{Path, PathBuf};
+
+fn root() -> &'static Path {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+}
+
+/// The shipped arm.
+fn arm_urdf() -> PathBuf {
+    root().join("validation/robots/placeholder_base_arm.urdf")
+}
+
+/// A scenario holding the arm (`urdf` as given) by its `tool0` on a 200 kg object, 6-D task,
+/// the joints bent away from singularity; `extra` goes into the `[[robot]]` table.
+pub(crate) fn arm_scenario(dir: &Path, urdf: &Path, extra: &str) -> PathBuf {
+    std::fs::create_dir_all(dir).unwrap();
+    let path = dir.join("scenario.toml");
+    let text = format!(
+        r#"name = "placeholder_base_arm"
+[object]
+mass = 200.0
+inertia = {{ ixx = 12.0, iyy = 20.0, izz = 25.0 }}
+size = [1.0, 0.6, 0.4]
+[[robot]]
+name = "arm"
+urdf = "{}"
+grasp_link = "tool0"
+position = [-0.5, 0.0, 0.0]
+rpy_deg = [0.0, -90.0, 0.0]
+angles_deg = {{ shoulder_pan = 20.0, shoulder_lift = 40.0, elbow = -70.0, wrist_roll = 15.0, wrist_pitch = 50.0, wrist_yaw = -10.0 }}
+{extra}
+[task]
+rotation_deg = 10.0
+axis = [0.3, 0.2, 0.9]
+duration = 2.0
+hold = 0.5
+planar = false
+[controller]
+gain = [-0.3]
+damping = 0.01
+"#,
+        urdf.display()
+    );
+    std::fs::write(&path, text).unwrap();
+    path
+}
+
+fn load(path: &Path, set: &[&str]) -> Scenario {
+    let set: Vec<String> = set.iter().map(|s| s.to_string()).collect();
+    Scenario::from_file(path, &set).unwrap_or_else(|e| panic!("{e}"))
+}
+
+fn load_err(path: &Path, set: &[&str]) -> String {
+    let set: Vec<String> = set.iter().map(|s| s.to_string()).collect();
+    match Scenario::from_file(path, &set) {
+        Ok(_) => panic!("{set:?} loaded"),
+        Err(e) => e.to_string(),
+    }
+}
+
+/// J* of the task at a 3-D pose of the object (turned about a general axis, off the origin).
+fn jstar(sc: &Scenario) -> Matrix6xX<f64> {
+    let sys: &System = &sc.system;
+    let pose = Isometry3::from_parts(
+        Translation3::new(0.3, -0.2, 0.1),
+        UnitQuaternion::from_scaled_axis(Vector3::new(0.2, -0.4, 0.3)),
+    );
+    let state = State::new(pose, sc.initial.q.clone());
+    let kin = Kinematics::of(sys, &state);
+    let mut ws = GjmWorkspace::new(sys);
+    gjm(sys, &kin, &sc.control.task, &mut ws).unwrap()
+}
+
+/// The largest difference of the bodies' mass, centre of mass and inertia, each over its own
+/// scale (the largest of the two).
+fn body_difference(a: &System, b: &System) -> f64 {
+    assert_eq!(a.bodies.len(), b.bodies.len());
+    let mut worst = 0.0f64;
+    for (x, y) in a.bodies.iter().zip(&b.bodies) {
+        assert_eq!(x.name, y.name);
+        let rel = |d: f64, s: f64| if s == 0.0 { d } else { d / s };
+        worst = worst
+            .max(rel((x.mass - y.mass).abs(), x.mass.abs().max(y.mass.abs())))
+            .max(rel((x.com - y.com).norm(), x.com.norm().max(y.com.norm())))
+            .max(rel(
+                (x.inertia - y.inertia).norm(),
+                x.inertia.norm().max(y.inertia.norm()),
+            ));
+    }
+    worst
+}
+
+const UPPER_ARM_INERTIAL: &str = r#"<origin xyz="0 0 0.3" rpy="0 0 0"/>
+      <mass value="6.0"/>
+      <inertia ixx="0.1860" iyy="0.1860" izz="0.0120" ixy="0" ixz="0" iyz="0"/>"#;
+
+const BASE_INERTIAL: &str = r#"<origin xyz="0 0 0.01" rpy="0 0 0"/>
+      <mass value="0.005"/>
+      <inertia ixx="1e-6" iyy="1e-6" izz="1e-6" ixy="0" ixz="0" iyz="0"/>"#;
+
+/// `[robot.links]` through `--set` gives the bodies of the URDF edited by hand, exactly: the
+/// override replaces the parsed numbers, so nothing but the same arithmetic follows (bound 0,
+/// exact; 1e-15 printed for the record).
+#[test]
+fn a_link_override_is_the_urdf_edited_by_hand() {
+    let dir = support::scratch("urdf_links", "override");
+    let text = std::fs::read_to_string(arm_urdf()).unwrap();
+    assert!(text.contains(UPPER_ARM_INERTIAL) && text.contains(BASE_INERTIAL));
+    let edited = text
+        .replace(
+            UPPER_ARM_INERTIAL,
+            r#"<origin xyz="0.01 -0.02 0.28" rpy="0 0 0"/>
+      <mass value="7.5"/>
+      <inertia ixx="0.21" iyy="0.2" izz="0.015" ixy="0.002" ixz="-0.003" iyz="0.001"/>"#,
+        )
+        .replace(
+            BASE_INERTIAL,
+            r#"<origin xyz="0 0 0.01" rpy="0 0 0"/>
+      <mass value="500"/>
+      <inertia ixx="1e-6" iyy="1e-6" izz="1e-6" ixy="0" ixz="0" iyz="0"/>"#,
+        );
+    let edited_file = dir.join("edited.urdf");
+    std::fs::write(&edited_file, edited).unwrap();
+    let by_hand = load(&arm_scenario(&dir.join("hand"), &edited_file, ""), &[]);
+    let path = arm_scenario(&dir.join("set"), &arm_urdf(), "");
+    let overridden = load(
+        &path,
+        &[
+            "robot[0].links.upper_arm.mass=7.5",
+            "robot[0].links.upper_arm.com=[0.01, -0.02, 0.28]",
+            "robot[0].links.upper_arm.inertia={ ixx = 0.21, iyy = 0.2, izz = 0.015, ixy = 0.002, ixz = -0.003, iyz = 0.001 }",
+            "robot[0].links.base_link.mass=500",
+        ],
+    );
+    let plain = load(&path, &[]);
+    let d = body_difference(&by_hand.system, &overridden.system);
+    println!("override vs URDF edited by hand: largest relative body difference {d:.1e} (bound 0)");
+    assert_eq!(d, 0.0);
+    assert_eq!(by_hand.system.bodies, overridden.system.bodies);
+    // The override did something: the upper arm and the base differ from the file's.
+    let moved = body_difference(&plain.system, &overridden.system);
+    println!("override vs the file as shipped: {moved:.2e} (must exceed 1e-2)");
+    assert!(moved > 1e-2);
+    // The same in the file: a [robot.links.upper_arm] table.
+    let in_file = load(
+        &arm_scenario(
+            &dir.join("file"),
+            &arm_urdf(),
+            "[robot.links.upper_arm]\nmass = 7.5\ncom = [0.01, -0.02, 0.28]\ninertia = { ixx = 0.21, iyy = 0.2, izz = 0.015, ixy = 0.002, ixz = -0.003, iyz = 0.001 }\n[robot.links.base_link]\nmass = 500.0",
+        ),
+        &[],
+    );
+    assert_eq!(in_file.system.bodies, overridden.system.bodies);
+    // The run's scenario echo carries the overrides and reads back to the same system.
+    let echo = dir.join("echo.toml");
+    std::fs::write(&echo, &overridden.source).unwrap();
+    assert!(
+        overridden.source.contains("upper_arm"),
+        "{}",
+        overridden.source
+    );
+    let back = load(&echo, &[]);
+    assert_eq!(back.system.bodies, overridden.system.bodies);
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+/// A bus on the placeholder base gives the J* of a URDF whose base_link carries it already,
+/// combined here by the parallel-axis theorem (1e-12 of J*'s largest entry: the same sum in
+/// another order, then a few products of order-one entries); and it moves J* by more than
+/// 10 % of that entry (5 g against 500 kg), so the comparison has something to see.
+#[test]
+fn a_bus_on_the_placeholder_base_changes_jstar_as_the_parallel_axis_sum_says() {
+    let dir = support::scratch("urdf_links", "bus");
+    // The bus, in the root (`world`) frame, which is base_link's frame here.
+    let (mb, cb) = (500.0, Vector3::new(0.05, -0.03, -0.6));
+    let ib = Matrix3::new(80.0, 2.0, -1.5, 2.0, 95.0, 3.0, -1.5, 3.0, 110.0);
+    let bus = format!(
+        "bus = {{ mass = {mb:?}, com = [{:?}, {:?}, {:?}], inertia = {{ ixx = {:?}, iyy = {:?}, izz = {:?}, ixy = {:?}, ixz = {:?}, iyz = {:?} }} }}",
+        cb.x, cb.y, cb.z, ib[(0, 0)], ib[(1, 1)], ib[(2, 2)], ib[(0, 1)], ib[(0, 2)], ib[(1, 2)]
+    );
+    let with_bus = load(&arm_scenario(&dir.join("bus"), &arm_urdf(), &bus), &[]);
+    // Independently: base_link (5 g at z = 0.01, 1e-6 kg m^2) plus the bus, about their
+    // common centre of mass.
+    let (m0, c0, i0) = (
+        0.005,
+        Vector3::new(0.0, 0.0, 0.01),
+        Matrix3::identity() * 1e-6,
+    );
+    let m = m0 + mb;
+    let c = (c0 * m0 + cb * mb) / m;
+    let shift =
+        |mi: f64, d: Vector3<f64>| (Matrix3::identity() * d.dot(&d) - d * d.transpose()) * mi;
+    let i = i0 + shift(m0, c0 - c) + ib + shift(mb, cb - c);
+    let text = std::fs::read_to_string(arm_urdf()).unwrap().replace(
+        BASE_INERTIAL,
+        &format!(
+            r#"<origin xyz="{:?} {:?} {:?}" rpy="0 0 0"/>
+      <mass value="{m:?}"/>
+      <inertia ixx="{:?}" iyy="{:?}" izz="{:?}" ixy="{:?}" ixz="{:?}" iyz="{:?}"/>"#,
+            c.x,
+            c.y,
+            c.z,
+            i[(0, 0)],
+            i[(1, 1)],
+            i[(2, 2)],
+            i[(0, 1)],
+            i[(0, 2)],
+            i[(1, 2)]
+        ),
+    );
+    let file = dir.join("with_bus.urdf");
+    std::fs::write(&file, text).unwrap();
+    let in_urdf = load(&arm_scenario(&dir.join("urdf"), &file, ""), &[]);
+    let bare = load(&arm_scenario(&dir.join("bare"), &arm_urdf(), ""), &[]);
+    let b = with_bus.system.robots[0].base;
+    assert_eq!(with_bus.system.bodies[b].name, "arm/base_link");
+    println!(
+        "bus body: {} kg, com {:?}",
+        with_bus.system.bodies[b].mass, with_bus.system.bodies[b].com
+    );
+    let (j_bus, j_urdf, j_bare) = (jstar(&with_bus), jstar(&in_urdf), jstar(&bare));
+    let scale = j_urdf.abs().max();
+    let d = (&j_bus - &j_urdf).abs().max() / scale;
+    let moved = (&j_bare - &j_urdf).abs().max() / scale;
+    println!("J* with [robot.bus] vs the bus in the URDF: {d:.1e} of |J*| (bound 1e-12)");
+    println!("J* without the bus vs with: {moved:.2e} of |J*| (must exceed 0.1)");
+    assert!(d < 1e-12);
+    assert!(moved > 0.1);
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+/// Mistakes in the overrides and the bus, by what they say: the scenario, the field, the URDF
+/// file, the rule and the value.
+#[test]
+fn link_override_and_bus_errors_name_the_field_and_the_rule() {
+    let dir = support::scratch("urdf_links", "errors");
+    let path = arm_scenario(&dir, &arm_urdf(), "");
+    let cases: &[(&[&str], &[&str])] = &[
+        (
+            &["robot[0].links.upper_arn.mass=7"],
+            &[
+                "robot[0].links.upper_arn",
+                "placeholder_base_arm.urdf",
+                "names no link",
+                "upper_arm",
+            ],
+        ),
+        (
+            &["robot[0].links.upper_arm.mass=-1"],
+            &[
+                "robot[0].links.upper_arm.mass",
+                "placeholder_base_arm.urdf",
+                ">= 0 kg",
+                "-1",
+            ],
+        ),
+        (
+            &["robot[0].links.upper_arm.inertia={ ixx = 1.0, iyy = 0.1, izz = 0.1 }"],
+            &["robot[0].links.upper_arm.inertia", "triangle"],
+        ),
+        (
+            &["robot[0].links.upper_arm.density=7"],
+            &["density", "unknown field"],
+        ),
+        (
+            &["robot[0].bus={ mass = 0.0, inertia = { ixx = 1.0, iyy = 1.0, izz = 1.0 } }"],
+            &["robot[0].bus.mass", "> 0 kg", "got 0"],
+        ),
+        (
+            &["robot[0].link[0].mass=500"],
+            &[
+                "robot[0] is a URDF robot",
+                "robot[0].links.<urdf link name>.mass",
+                "robot[0].bus",
+            ],
+        ),
+    ];
+    for (set, want) in cases {
+        let err = load_err(&path, set);
+        println!("{set:?}:\n  {err}");
+        for w in *want {
+            assert!(err.contains(w), "{set:?}: '{w}' not in: {err}");
+        }
+    }
+    // A robot written link by link takes no links table.
+    let ro = root().join("validation/scenarios/ro.toml");
+    let err = load_err(&ro, &["robot[0].links.l1.mass=3"]);
+    assert!(
+        err.contains("robot[0].links") && err.contains("only a URDF robot"),
+        "{err}"
+    );
+    std::fs::remove_dir_all(&dir).ok();
+}
