@@ -68,6 +68,7 @@ pub fn chain(n: usize) -> (System, State) {
             parent_frame: Isometry3::translation(1.0, 0.1, 0.0),
             child_frame: Isometry3::identity(),
             axis: Unit::new_normalize(axes[j % 3]),
+            limits: Default::default(),
         });
     }
     let robots = vec![Robot {

@@ -10,7 +10,7 @@ pub mod plant;
 pub mod stats;
 
 pub use figure::{FigureDef, FigureId, Figures, Sense, FIGURES};
-pub use plant::{analyze, Budget, PlantAnalysis, Series};
+pub use plant::{analyze, Budget, Excursion, LimitExcursions, PlantAnalysis, Series};
 pub use stats::{fitted_order, Stats};
 
 use crate::run::Job;

@@ -143,6 +143,70 @@ pub struct PlantAnalysis {
     pub probes: Vec<(usize, usize, f64)>,
     /// The figures.
     pub figures: Figures,
+    /// Where the largest excursions past the joints' limits happened.
+    pub limits: LimitExcursions,
+}
+
+/// The largest excursion past a joint limit: how far, which joint, at which sample.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Excursion {
+    /// How far past the limit \[rad or m; rad/s or m/s\]; 0 when every joint stayed within.
+    pub value: f64,
+    /// The joint (index into `System::joints`) that went furthest; `None` when none went past.
+    pub joint: Option<usize>,
+    /// The sample it happened at.
+    pub k: usize,
+}
+
+/// The largest excursions of a run past the joints' position and rate limits, each `None`
+/// when no joint has such a limit ([`crate::model::JointLimits`]).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct LimitExcursions {
+    /// Past a position limit: the coordinate at each sample `t_k`.
+    pub position: Option<Excursion>,
+    /// Past a rate limit: the actual joint rate at the end of each sample.
+    pub rate: Option<Excursion>,
+}
+
+/// The largest excursions of `traj` past the limits of `sys`'s joints: positions at every
+/// sample, actual rates (the plant's readings) at the end of every sample interval.
+pub fn limit_excursions(sys: &System, traj: &Trajectory) -> LimitExcursions {
+    let worst = |has: &dyn Fn(&crate::model::JointLimits) -> bool,
+                 value: &dyn Fn(&crate::run::Sample, usize) -> Option<f64>|
+     -> Option<Excursion> {
+        if !sys.joints.iter().any(|j| has(&j.limits)) {
+            return None;
+        }
+        let mut e = Excursion {
+            value: 0.0,
+            joint: None,
+            k: 0,
+        };
+        for s in &traj.samples {
+            for j in 0..sys.joints.len() {
+                if let Some(v) = value(s, j) {
+                    if v > e.value {
+                        e = Excursion {
+                            value: v,
+                            joint: Some(j),
+                            k: s.k,
+                        };
+                    }
+                }
+            }
+        }
+        Some(e)
+    };
+    LimitExcursions {
+        position: worst(&|l| l.position.is_some(), &|s, j| {
+            Some(sys.joints[j].limits.position_excursion(s.state.q[j]))
+        }),
+        rate: worst(&|l| l.velocity.is_some(), &|s, j| {
+            s.readings
+                .as_ref()
+                .map(|r| sys.joints[j].limits.rate_excursion(r.joint_rates[j]))
+        }),
+    }
 }
 
 /// Analyses `traj` against `reference` (the reference plant's run under the same drive), with
@@ -162,12 +226,20 @@ pub fn analyze(
     let budget = matched
         .map(|m| Budget::of(sys, reference, traj, m))
         .unwrap_or_else(Budget::zero);
-    let figures = figures(space, traj, &series, &probes, &budget);
+    let mut figures = figures(space, traj, &series, &probes, &budget);
+    let limits = limit_excursions(sys, traj);
+    if let Some(e) = limits.position {
+        figures.set(F::JointLimitExcursionMax, e.value);
+    }
+    if let Some(e) = limits.rate {
+        figures.set(F::JointRateLimitExcursionMax, e.value);
+    }
     PlantAnalysis {
         series,
         budget,
         probes,
         figures,
+        limits,
     }
 }
 

@@ -152,6 +152,39 @@ pub struct Joint {
     pub child_frame: Isometry3<f64>,
     /// Unit axis in the joint frame.
     pub axis: Unit<Vector3<f64>>,
+    /// The position and rate limits the robot's description gives (a URDF `<limit>`); none
+    /// for a joint written link by link. They play no part in the dynamics: a run reports how
+    /// far past them the joint went, or stops there (the scenario's `limits`).
+    pub limits: JointLimits,
+}
+
+/// A joint's limits in SI (rad, m, rad/s, m/s), as a robot description gives them. `None`:
+/// not given (a continuous joint has no position limit; a URDF `velocity` of 0, which many
+/// files write for "not given", is none either).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct JointLimits {
+    /// The coordinate's range `(lower, upper)`, `lower <= upper` \[rad or m\].
+    pub position: Option<(f64, f64)>,
+    /// The largest |rate| \[rad/s or m/s\], > 0.
+    pub velocity: Option<f64>,
+}
+
+impl JointLimits {
+    /// Whether no limit is given.
+    pub fn is_none(&self) -> bool {
+        self.position.is_none() && self.velocity.is_none()
+    }
+
+    /// How far `q` lies past the position range \[rad or m\]: 0 within it or with no range.
+    pub fn position_excursion(&self, q: f64) -> f64 {
+        self.position
+            .map_or(0.0, |(lower, upper)| (lower - q).max(q - upper).max(0.0))
+    }
+
+    /// How far `|rate|` lies past the rate limit \[rad/s or m/s\]: 0 within it or with none.
+    pub fn rate_excursion(&self, rate: f64) -> f64 {
+        self.velocity.map_or(0.0, |v| (rate.abs() - v).max(0.0))
+    }
 }
 
 impl Joint {
@@ -167,6 +200,8 @@ impl Joint {
             parent_frame: self.child_frame,
             child_frame: self.parent_frame,
             axis: -self.axis,
+            // The coordinate keeps its value and sign, so its limits hold as they are.
+            limits: self.limits,
         }
     }
 }

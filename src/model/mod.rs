@@ -23,7 +23,7 @@ pub use body::{
     mesh_media_type, validate_body, validate_inertia, validate_part_inertia, Body, Shape, Visual,
 };
 pub use error::{At, ModelError};
-pub use joint::{Joint, JointKind};
+pub use joint::{Joint, JointKind, JointLimits};
 
 /// A robot: a named set of joints hanging off the object.
 #[derive(Debug, Clone, PartialEq)]

@@ -2,9 +2,10 @@
 //! (`plants.<plant>.<figure>.value` and `.unit`) and as a terminal table.
 
 use super::table::{Align, Table};
-use crate::analysis::{Figures, PlantAnalysis, FIGURES};
+use crate::analysis::{FigureId, Figures, PlantAnalysis, FIGURES};
 use crate::run::Job;
 use crate::scenario::Scenario;
+use std::collections::BTreeMap;
 
 /// The whole report of a run.
 #[derive(Debug, Clone)]
@@ -15,6 +16,9 @@ pub struct Report {
     pub settings: serde_json::Value,
     /// Figures per plant, in run order.
     pub plants: Vec<(String, Figures)>,
+    /// For each plant (by name), the joint that had each limit-excursion figure
+    /// (`joint_limit_excursion_max`, `joint_rate_limit_excursion_max`), when one went past.
+    pub joints: BTreeMap<String, BTreeMap<&'static str, String>>,
 }
 
 impl Report {
@@ -31,9 +35,28 @@ impl Report {
             .map(|t| (t.name().to_string(), (t.plant.settings)(&sc.plants)))
             .collect();
         settings["plants"] = serde_json::Value::Object(plants);
+        let joints = job
+            .trajectories
+            .iter()
+            .zip(analyses)
+            .map(|(t, a)| {
+                let named = [
+                    (FigureId::JointLimitExcursionMax, a.limits.position),
+                    (FigureId::JointRateLimitExcursionMax, a.limits.rate),
+                ]
+                .into_iter()
+                .filter_map(|(id, e)| {
+                    let j = e?.joint?;
+                    Some((id.name(), sc.system.joints[j].name.clone()))
+                })
+                .collect();
+                (t.name().to_string(), named)
+            })
+            .collect();
         Self {
             scenario: sc.name.clone(),
             settings,
+            joints,
             plants: job
                 .trajectories
                 .iter()
@@ -54,10 +77,11 @@ impl Report {
         for (n, f) in &self.plants {
             let mut m = serde_json::Map::new();
             for (def, value) in f.iter() {
-                m.insert(
-                    def.name.to_string(),
-                    serde_json::json!({"value": value, "unit": def.unit}),
-                );
+                let mut entry = serde_json::json!({"value": value, "unit": def.unit});
+                if let Some(joint) = self.joints.get(n).and_then(|j| j.get(def.name)) {
+                    entry["joint"] = serde_json::json!(joint);
+                }
+                m.insert(def.name.to_string(), entry);
             }
             plants.insert(n.clone(), serde_json::Value::Object(m));
         }
@@ -95,7 +119,14 @@ impl Report {
                     .chain(values),
             );
         }
-        t.render(width)
+        let mut out = t.render(width);
+        // The joints that went past a limit, under the table.
+        for (plant, named) in &self.joints {
+            for (figure, joint) in named {
+                out += &format!("{figure} ({plant}): joint '{joint}'\n");
+            }
+        }
+        out
     }
 }
 

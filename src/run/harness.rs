@@ -37,6 +37,9 @@ pub enum RunError {
     /// A plant failed to build or to advance.
     #[error(transparent)]
     Plant(#[from] PlantError),
+    /// A joint of a robot with `limits = "stop"` went past one of its limits.
+    #[error(transparent)]
+    Limit(Box<LimitStop>),
     /// The observer asked to stop.
     #[error("run stopped at sample {k}: {reason}")]
     Stopped {
@@ -45,6 +48,34 @@ pub enum RunError {
         /// Why.
         reason: Stop,
     },
+}
+
+/// Where and how a joint went past a limit in a run with `limits = "stop"`.
+#[derive(Debug, thiserror::Error)]
+#[error(
+    "{plant}: joint '{joint}' is past its {which} limit at t = {t:.6} s (sample {k}): {value} \
+     {unit} against {limit} {unit} (robot '{robot}' has limits = \"stop\"; limits = \"report\" \
+     runs on and reports the excursion)"
+)]
+pub struct LimitStop {
+    /// The plant.
+    pub plant: &'static str,
+    /// The robot.
+    pub robot: String,
+    /// The joint.
+    pub joint: String,
+    /// Which limit: `lower`, `upper` or `rate`.
+    pub which: &'static str,
+    /// The limit, in user units (deg, m, deg/s, m/s).
+    pub limit: f64,
+    /// The joint's value, in the same units.
+    pub value: f64,
+    /// Their unit.
+    pub unit: String,
+    /// Sample index.
+    pub k: usize,
+    /// Time of the sample \[s\].
+    pub t: f64,
 }
 
 /// Where each plant's joint rates come from.
@@ -147,6 +178,9 @@ fn run_one(
             model_map,
             readings,
         });
+        if let Some(e) = past_limit(sc, plant.name(), &out.samples[out.samples.len() - 1]) {
+            return Err(e);
+        }
         observe(k).map_err(|reason| RunError::Stopped { k, reason })?;
         match next {
             Some(s) => state = s,
@@ -154,6 +188,54 @@ fn run_one(
         }
     }
     Ok(out)
+}
+
+/// The first limit a joint of a robot with `limits = "stop"` is past at `sample`: its position
+/// at `t_k` against the position range, then its actual rate at the end of the sample against
+/// the rate limit (the quantities of `joint_limit_excursion_max` and
+/// `joint_rate_limit_excursion_max`); joints in coordinate order.
+fn past_limit(sc: &Scenario, plant: &'static str, sample: &Sample) -> Option<RunError> {
+    use crate::scenario::LimitsPolicy;
+    let sys = &sc.system;
+    for (r, robot) in sys.robots.iter().enumerate() {
+        if sc.limits.get(r) != Some(&LimitsPolicy::Stop) {
+            continue;
+        }
+        for &j in &robot.joints {
+            let joint = &sys.joints[j];
+            let user = |x: f64| x / joint.kind.from_user(1.0);
+            let unit = joint.kind.user_unit();
+            let err = |which, limit: f64, value: f64, unit: String| {
+                RunError::Limit(Box::new(LimitStop {
+                    plant,
+                    robot: robot.name.clone(),
+                    joint: joint.name.clone(),
+                    which,
+                    limit: user(limit),
+                    value: user(value),
+                    unit,
+                    k: sample.k,
+                    t: sample.t,
+                }))
+            };
+            let q = sample.state.q[j];
+            if let Some((lower, upper)) = joint.limits.position {
+                if q < lower {
+                    return Some(err("lower", lower, q, unit.to_string()));
+                }
+                if q > upper {
+                    return Some(err("upper", upper, q, unit.to_string()));
+                }
+            }
+            let rate = sample.readings.as_ref().map(|x| x.joint_rates[j]);
+            if let (Some(v), Some(rate)) = (joint.limits.velocity, rate) {
+                if joint.limits.rate_excursion(rate) > 0.0 {
+                    return Some(err("rate", v, rate.abs(), format!("{unit}/s")));
+                }
+            }
+        }
+    }
+    None
 }
 
 /// Runs the scenario closed loop on the reference (analytic) plant alone.

@@ -13,7 +13,7 @@ pub mod studies;
 pub mod sweep;
 pub mod trajectory;
 
-pub use harness::{run, Drive, RunError, Stop};
+pub use harness::{run, Drive, LimitStop, RunError, Stop};
 pub use job::{run_job, Job, Mode};
 pub use matched::{matched_runs, MatchedRuns};
 pub use trajectory::{Sample, Trajectory};

@@ -653,6 +653,7 @@ pub(crate) fn build(
                         parent_frame: iso(link.position, link.rpy_deg),
                         child_frame: iso(link.child_position, link.child_rpy_deg),
                         axis,
+                        limits: Default::default(),
                     });
                     joint_fields.push(JointField::Link(field));
                     body += 1;
@@ -676,6 +677,9 @@ pub(crate) fn build(
                     }
                     joint.parent = index(joint.parent);
                     joint.child = index(joint.child);
+                    if robot.limits == Some(super::LimitsPolicy::Ignore) {
+                        joint.limits = Default::default();
+                    }
                     joints.push(joint);
                     joint_fields.push(JointField::Urdf(format!(
                         "robot[{r}].urdf: {urdf}: joint '{}'",
@@ -811,6 +815,11 @@ pub(crate) fn build(
         source,
         origin: origin.to_path_buf(),
         files: imports.into_iter().flatten().map(|i| i.file).collect(),
+        limits: raw
+            .robots
+            .iter()
+            .map(|r| r.limits.unwrap_or_default())
+            .collect(),
         warnings,
     })
 }

@@ -233,6 +233,12 @@ pub struct RawRobot {
     /// parallel-axis theorem; `com` and `inertia` in the root link's frame (URDF robots).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub bus: Option<RawBus>,
+    /// What the joints' limits (a URDF's `<limit lower upper velocity>`) do in a run:
+    /// `"report"` (the default: the report gives the largest excursion past them and the
+    /// joint), `"stop"` (the run ends with an error at the first sample past one) or
+    /// `"ignore"` (neither).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub limits: Option<super::LimitsPolicy>,
 }
 
 /// `[robot.links.<urdf link>]`: replacements for a URDF link's inertial; a field not given

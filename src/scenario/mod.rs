@@ -28,6 +28,21 @@ use format::RawScenario;
 use serde::Deserialize;
 use std::path::{Path, PathBuf};
 
+/// What a robot's joint limits do in a run (`[[robot]] limits = ...`).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Deserialize, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum LimitsPolicy {
+    /// The report gives the largest excursion past a position and a rate limit, and the joint
+    /// (`joint_limit_excursion_max`, `joint_rate_limit_excursion_max`).
+    #[default]
+    Report,
+    /// The run ends at the first sample past a limit, with an error naming the joint, the
+    /// limit, the value and the time; nothing is written.
+    Stop,
+    /// The limits play no part (not reported).
+    Ignore,
+}
+
 /// A validated scenario: the model, the initial configuration, the controller's and the
 /// plants' settings, and where it came from.
 #[derive(Debug, Clone)]
@@ -56,6 +71,10 @@ pub struct Scenario {
     /// The files read to build it: the scenario file (none for a preset or text), then each
     /// URDF file; [`Scenario::inputs`] adds the mesh files the visuals name.
     pub files: Vec<PathBuf>,
+    /// What each robot's joint limits do, in robot order (`[[robot]] limits`); the limits
+    /// themselves are on the joints ([`crate::model::Joint::limits`]), cleared for a robot that
+    /// ignores them.
+    pub limits: Vec<LimitsPolicy>,
     /// Things accepted but worth a look, each naming the file and the element: a massless
     /// body, a URDF `<mimic>` ignored, a mesh that cannot be drawn. The command line prints
     /// them to standard error.

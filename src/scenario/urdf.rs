@@ -55,7 +55,9 @@
 //! dropped with a warning, since freefloat's free-floating base is implicit.
 
 use super::read::MESH_MAX_BYTES;
-use crate::model::{mesh_media_type, validate_part_inertia, Body, Joint, JointKind, Shape, Visual};
+use crate::model::{
+    mesh_media_type, validate_part_inertia, Body, Joint, JointKind, JointLimits, Shape, Visual,
+};
 use nalgebra::{Isometry3, Matrix3, Translation3, Unit, UnitQuaternion, Vector3};
 use std::collections::{BTreeMap, HashMap};
 use std::path::{Path, PathBuf};
@@ -878,6 +880,14 @@ fn limits_of(joint: &urdf_rs::Joint) -> Option<(f64, f64)> {
     }
 }
 
+/// The rate limit of a movable joint in SI (`<limit velocity>`, rad/s or m/s); `None` when it
+/// is 0 or absent: URDF requires the attribute, and many files write 0 for "not given" (a
+/// joint that may not move at all would be a fixed joint).
+fn rate_limit_of(joint: &urdf_rs::Joint) -> Option<f64> {
+    let v = joint.limit.velocity;
+    (is_movable(&joint.joint_type) && v.is_finite() && v > 0.0).then_some(v)
+}
+
 /// The URDF spelling of a joint type.
 fn type_name(t: &JointType) -> &'static str {
     match t {
@@ -1225,6 +1235,10 @@ impl Builder<'_> {
                 parent_frame: pf,
                 child_frame: cf,
                 axis,
+                limits: JointLimits {
+                    position: limits_of(&robot.joints[j]),
+                    velocity: rate_limit_of(&robot.joints[j]),
+                },
             })
             .collect();
 

@@ -191,6 +191,7 @@ fn synthetic_report() -> Report {
         f.set(def.id, 1.0);
     }
     Report {
+        joints: Default::default(),
         scenario: "synthetic".into(),
         settings: serde_json::json!({"plants": {"analytic": {}, "multibody": {}}}),
         plants: vec![("analytic".into(), f.clone()), ("multibody".into(), f)],

@@ -314,3 +314,271 @@ fn link_override_and_bus_errors_name_the_field_and_the_rule() {
     );
     std::fs::remove_dir_all(&dir).ok();
 }
+
+// ---------------------------------------------------------------------------------------------
+// Joint limits (issue 21 item 5)
+// ---------------------------------------------------------------------------------------------
+
+/// The shipped arm with its elbow's range narrowed to +-0.5 deg about its initial -70 deg and
+/// its wrist pitch's rate limit lowered to 0.002 rad/s: the 3-D task moves both past them.
+fn narrowed_arm(dir: &Path) -> PathBuf {
+    let text = std::fs::read_to_string(arm_urdf()).unwrap();
+    let elbow = r#"<limit lower="-2.6" upper="2.6" effort="80" velocity="2.0"/>"#;
+    let wrist = r#"<limit lower="-2.0" upper="2.0" effort="30" velocity="3.0"/>"#;
+    assert!(text.contains(elbow) && text.contains(wrist));
+    let q0 = (-70.0f64).to_radians();
+    let narrowed = text
+        .replace(
+            elbow,
+            &format!(
+                r#"<limit lower="{:?}" upper="{:?}" effort="80" velocity="2.0"/>"#,
+                q0 - 0.5f64.to_radians(),
+                q0 + 0.5f64.to_radians()
+            ),
+        )
+        .replace(
+            wrist,
+            r#"<limit lower="-2.0" upper="2.0" effort="30" velocity="0.002"/>"#,
+        );
+    std::fs::create_dir_all(dir).unwrap();
+    let file = dir.join("narrowed.urdf");
+    std::fs::write(&file, narrowed).unwrap();
+    file
+}
+
+/// The bus that makes the shipped arm a spacecraft, for the runs.
+const BUS: &str = "bus = { mass = 500.0, com = [0.0, 0.0, -0.6], inertia = { ixx = 80.0, iyy = 95.0, izz = 110.0 } }";
+
+/// The URDF's limits reach the model joints in SI (the elbow's range, the wrist's rate; the
+/// continuous-free arm has a range on every joint); the report of a 3-D run past them gives
+/// the largest excursion and the joint that had it, equal to the largest |q - limit| and
+/// |qdot| - limit computed here from the run's own trajectory (bound 0: the same numbers
+/// compared, taken from the same samples); within the shipped limits the position figure is 0;
+/// `limits = "ignore"` leaves both figures out.
+#[test]
+fn joint_limits_are_read_and_the_report_gives_the_largest_excursion_and_its_joint() {
+    use freefloat::analysis::{analyze_job, FigureId};
+    use freefloat::output::report::Report;
+    use freefloat::run::{run_job, Mode};
+    let dir = support::scratch("urdf_links", "limits");
+    let file = narrowed_arm(&dir);
+    let sc = load(&arm_scenario(&dir.join("narrow"), &file, BUS), &[]);
+    let sys = &sc.system;
+    let elbow = sys
+        .joints
+        .iter()
+        .position(|j| j.name == "arm/elbow")
+        .unwrap();
+    let wrist = sys
+        .joints
+        .iter()
+        .position(|j| j.name == "arm/wrist_pitch")
+        .unwrap();
+    let q0 = (-70.0f64).to_radians();
+    let (lo, hi) = sys.joints[elbow].limits.position.unwrap();
+    assert!(
+        (lo - (q0 - 0.5f64.to_radians())).abs() < 1e-15
+            && (hi - (q0 + 0.5f64.to_radians())).abs() < 1e-15
+    );
+    assert_eq!(sys.joints[wrist].limits.velocity, Some(0.002));
+    assert_eq!(sys.joints[wrist].limits.position, Some((-2.0, 2.0)));
+    assert!(sys.joints.iter().all(|j| j.limits.position.is_some()));
+
+    let job = run_job(&sc, &[], Mode::ClosedLoop, |_, _| Ok(())).unwrap();
+    let analyses = analyze_job(&sc, &job);
+    let report = Report::of(&sc, &job, &analyses);
+    let f = report.plant("analytic").unwrap();
+    let traj = &job.trajectories[0];
+    // From the trajectory itself: the largest |q - limit| past the range, the largest
+    // |qdot| - limit past the rate, over every joint.
+    let (mut pos, mut pos_joint, mut rate, mut rate_joint) = (0.0f64, None, 0.0f64, None);
+    for s in &traj.samples {
+        for (j, joint) in sys.joints.iter().enumerate() {
+            if let Some((l, u)) = joint.limits.position {
+                let q = s.state.q[j];
+                let past = if q < l {
+                    l - q
+                } else if q > u {
+                    q - u
+                } else {
+                    0.0
+                };
+                if past > pos {
+                    (pos, pos_joint) = (past, Some(j));
+                }
+            }
+            if let (Some(v), Some(r)) = (joint.limits.velocity, &s.readings) {
+                let past = r.joint_rates[j].abs() - v;
+                if past > rate {
+                    (rate, rate_joint) = (past, Some(j));
+                }
+            }
+        }
+    }
+    let fig_pos = f.get(FigureId::JointLimitExcursionMax).unwrap();
+    let fig_rate = f.get(FigureId::JointRateLimitExcursionMax).unwrap();
+    println!(
+        "position excursion: figure {fig_pos:.6e} rad, from the trajectory {pos:.6e} rad ({:?}); rate: figure {fig_rate:.6e} rad/s, from the trajectory {rate:.6e} rad/s ({:?})",
+        pos_joint.map(|j| &sys.joints[j].name),
+        rate_joint.map(|j| &sys.joints[j].name)
+    );
+    assert!(
+        pos > 1e-3,
+        "the task must drive the elbow past its narrowed range"
+    );
+    assert!(rate > 1e-4, "and the wrist past its lowered rate limit");
+    assert_eq!(fig_pos, pos);
+    assert_eq!(fig_rate, rate);
+    assert_eq!(pos_joint, Some(elbow));
+    assert_eq!(rate_joint, Some(wrist));
+    let json = report.to_json();
+    let entry = &json["plants"]["analytic"]["joint_limit_excursion_max"];
+    assert_eq!(entry["joint"], "arm/elbow", "{entry}");
+    assert_eq!(entry["unit"], "rad");
+    assert_eq!(
+        json["plants"]["analytic"]["joint_rate_limit_excursion_max"]["joint"],
+        "arm/wrist_pitch"
+    );
+    assert!(report.table(120).contains("joint 'arm/elbow'"));
+
+    // The shipped limits hold on the same run: 0, and no joint named.
+    let shipped = load(&arm_scenario(&dir.join("shipped"), &arm_urdf(), BUS), &[]);
+    let job = run_job(&shipped, &[], Mode::ClosedLoop, |_, _| Ok(())).unwrap();
+    let report = Report::of(&shipped, &job, &analyze_job(&shipped, &job));
+    let f = report.plant("analytic").unwrap();
+    assert_eq!(f.get(FigureId::JointLimitExcursionMax), Some(0.0));
+    assert_eq!(f.get(FigureId::JointRateLimitExcursionMax), Some(0.0));
+    assert!(
+        report.to_json()["plants"]["analytic"]["joint_limit_excursion_max"]
+            .get("joint")
+            .is_none()
+    );
+
+    // "ignore": no limits on the joints, no figures.
+    let ignored = load(
+        &arm_scenario(
+            &dir.join("ignore"),
+            &file,
+            &format!("{BUS}\nlimits = \"ignore\""),
+        ),
+        &[],
+    );
+    assert!(ignored.system.joints.iter().all(|j| j.limits.is_none()));
+    let job = run_job(&ignored, &[], Mode::ClosedLoop, |_, _| Ok(())).unwrap();
+    let report = Report::of(&ignored, &job, &analyze_job(&ignored, &job));
+    let f = report.plant("analytic").unwrap();
+    assert_eq!(f.get(FigureId::JointLimitExcursionMax), None);
+    assert_eq!(f.get(FigureId::JointRateLimitExcursionMax), None);
+    // A robot written link by link has no limits: no figure (the shipped scenarios' reports
+    // and baselines keep their figures).
+    let ro = Scenario::from_file(&root().join("validation/scenarios/ro.toml"), &[]).unwrap();
+    assert!(ro.system.joints.iter().all(|j| j.limits.is_none()));
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+/// `limits = "stop"` ends the run at the first sample past a limit: the error names the
+/// plant, the joint, the limit, the value and the time; the sample is the first at which the
+/// free run's trajectory is past the range (the same controller, so the same samples up to
+/// there); at the process boundary the exit is 1 and nothing is written.
+#[test]
+fn limits_stop_ends_the_run_at_the_first_sample_past_a_limit() {
+    use freefloat::run::{run_job, LimitStop, Mode, RunError};
+    let dir = support::scratch("urdf_links", "stop");
+    let file = narrowed_arm(&dir);
+    // Only the position limit: the wrist's rate limit restored, so the elbow stops the run.
+    let text = std::fs::read_to_string(&file)
+        .unwrap()
+        .replace(r#"velocity="0.002""#, r#"velocity="3.0""#);
+    std::fs::write(&file, text).unwrap();
+    let free = load(&arm_scenario(&dir.join("free"), &file, BUS), &[]);
+    let job = run_job(&free, &[], Mode::ClosedLoop, |_, _| Ok(())).unwrap();
+    let elbow = free
+        .system
+        .joints
+        .iter()
+        .position(|j| j.name == "arm/elbow")
+        .unwrap();
+    let limits = free.system.joints[elbow].limits;
+    let first = job.trajectories[0]
+        .samples
+        .iter()
+        .find(|s| {
+            free.system
+                .joints
+                .iter()
+                .enumerate()
+                .any(|(j, joint)| joint.limits.position_excursion(s.state.q[j]) > 0.0)
+        })
+        .expect("the free run goes past the range");
+    let q = first.state.q[elbow];
+    assert!(
+        limits.position_excursion(q) > 0.0,
+        "the elbow is the first past"
+    );
+    let path = arm_scenario(
+        &dir.join("stop"),
+        &file,
+        &format!("{BUS}\nlimits = \"stop\""),
+    );
+    let stop = load(&path, &[]);
+    let err = run_job(&stop, &[], Mode::ClosedLoop, |_, _| Ok(())).unwrap_err();
+    let msg = err.to_string();
+    println!(
+        "first sample past: {} (t = {} s, q = {q} rad)\n{msg}",
+        first.k, first.t
+    );
+    match &err {
+        RunError::Limit(stop) => {
+            let LimitStop {
+                joint,
+                k,
+                which,
+                value,
+                ..
+            } = &**stop;
+            assert_eq!(joint, "arm/elbow");
+            assert_eq!(*k, first.k);
+            let (lo, hi) = limits.position.unwrap();
+            assert_eq!(*which, if q < lo { "lower" } else { "upper" });
+            assert!(q < lo || q > hi);
+            // deg, as the scenario writes angles (round-off of the conversion: 1e-12 deg).
+            assert!(
+                (value - q.to_degrees()).abs() < 1e-12,
+                "{value} vs {}",
+                q.to_degrees()
+            );
+        }
+        other => panic!("not a limit stop: {other}"),
+    }
+    for frag in [
+        "arm/elbow",
+        "limits = \"stop\"",
+        &format!("sample {}", first.k),
+        "deg",
+    ] {
+        assert!(msg.contains(frag), "'{frag}' not in: {msg}");
+    }
+    // At the process boundary.
+    let out = dir.join("out");
+    let o = support::freefloat(&[
+        "run",
+        path.to_str().unwrap(),
+        "--engine",
+        "none",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    println!("exit {:?}: {stderr}", o.status.code());
+    assert_ne!(o.status.code(), Some(0));
+    assert!(o.status.code().is_some(), "an exit, not a crash");
+    assert!(
+        stderr.contains("arm/elbow") && stderr.contains("limits = \"stop\""),
+        "{stderr}"
+    );
+    assert!(
+        !out.exists() || std::fs::read_dir(&out).unwrap().next().is_none(),
+        "nothing may be written"
+    );
+    std::fs::remove_dir_all(&dir).ok();
+}
