@@ -260,8 +260,14 @@ fn random_urdf_q(
     (q, named)
 }
 
+/// A shipped scenario (`urdf_ro`) or, with a folder, a file under validation/
+/// (`robots/point_mass_gripper`), with its URDF entries and their raw files.
 fn raw_and_entries(scenario: &str) -> (Scenario, Vec<(UrdfEntry, urdf_rs::Robot)>) {
-    let path = root().join(format!("validation/scenarios/{scenario}.toml"));
+    let path = if scenario.contains('/') {
+        root().join(format!("validation/{scenario}.toml"))
+    } else {
+        root().join(format!("validation/scenarios/{scenario}.toml"))
+    };
     let sc = Scenario::from_file(&path, &[]).unwrap();
     let entries = urdf_entries(&path)
         .into_iter()
@@ -504,7 +510,14 @@ fn fk_check(scenario: &str, seed: u64, trials: usize) -> (f64, f64) {
 /// wrong side) shows as millimetres or degrees, far above it.
 #[test]
 fn urdf_forward_kinematics_equals_the_rerooted_chain_on_the_shipped_arms() {
-    for (scenario, seed) in [("urdf_ro", 31), ("urdf_ror", 32)] {
+    for (scenario, seed) in [
+        ("urdf_ro", 31),
+        ("urdf_ror", 32),
+        // The shipped robots of validation/robots: point masses and a rod on fixed joints,
+        // tilted axes; a massless world and a 5 g base on a bus.
+        ("robots/point_mass_gripper", 33),
+        ("robots/placeholder_base_arm", 34),
+    ] {
         let (p, r) = fk_check(scenario, seed, 40);
         println!(
             "{scenario}: every URDF link, 40 random configurations: worst {p:.2e} m, {r:.2e} rad \
@@ -612,7 +625,10 @@ fn about_origin(parts: &[(f64, Vector3<f64>, Matrix3<f64>)]) -> (f64, Vector3<f6
 /// `m d^2` (1e-2 and more of the norm).
 #[test]
 fn merging_conserves_the_mass_properties_of_the_shipped_arms() {
-    for scenario in ["urdf_ro", "urdf_ror"] {
+    // With validation/robots/point_mass_gripper.urdf: Baxter-style 0.1 g point-mass gripper
+    // links, a 50 g point-mass camera and a thin rod turned off every axis, all on fixed
+    // joints, merged into the bodies they join (issue 21 item 2).
+    for scenario in ["urdf_ro", "urdf_ror", "robots/point_mass_gripper"] {
         let (sc, entries) = raw_and_entries(scenario);
         let sys = &sc.system;
         // The object as written (its centre of mass at its origin in these scenarios).
@@ -1462,8 +1478,8 @@ fn jacobian_columns_and_angles_follow_the_urdf_order() {
     assert_ne!(a["matrix"], v["matrix"]);
 }
 
-/// Logs of any size read back (issue 21 item 1): a URDF arm with 52 MB of meshes (four
-/// incompressible 13 MB STL files, one per link and one more on the grasp link), run with the
+/// Logs of any size read back (issue 21 item 1): the shipped mesh_arm.urdf with 52 MB of meshes
+/// (four incompressible 13 MB STL files written here, one per link), run with the
 /// analytic plant and both rapier plants, gives a log that the program's own `inspect` and CSV
 /// export read back whole. Each mesh is a message of its own (one 13 MB message per chunk at
 /// most: the log was one 156 MB chunk, refused as damaged) and is stored once per log, on the
@@ -1490,16 +1506,15 @@ fn a_log_with_50_mb_of_meshes_stores_them_once_and_reads_back() {
     }
     let mesh_bytes: usize = meshes.iter().map(Vec::len).sum();
     assert!(mesh_bytes > 50_000_000);
-    let visual = |k: usize| {
-        format!(r#"<visual><geometry><mesh filename="meshes/m{k}.stl"/></geometry></visual>"#)
-    };
-    let mut parts = chain();
-    for (i, name) in ["a", "b", "c"].iter().enumerate() {
-        let extra = if i == 2 { visual(3) } else { String::new() };
-        parts[i] = link(name).replace("</link>", &format!("{}{extra}</link>", visual(i)));
-    }
-    let path = urdf_scenario(&dir, &robot(&parts), "");
-    // Damped: the two-joint chain cannot track all six task directions.
+    // The shipped mesh-only arm (validation/robots/mesh_arm.urdf), its meshes written above
+    // beside a copy of it: one per link, the last on the grasp link `hand`.
+    let urdf = std::fs::read_to_string(root().join("validation/robots/mesh_arm.urdf")).unwrap();
+    let path = urdf_scenario(&dir, &urdf, "");
+    let text = std::fs::read_to_string(&path)
+        .unwrap()
+        .replace("grasp_link = \"c\"", "grasp_link = \"hand\"");
+    std::fs::write(&path, text).unwrap();
+    // Damped: the three-joint arm cannot track all six task directions.
     let set: Vec<String> = [
         "task.duration=0.05",
         "task.hold=0.0",
@@ -1810,26 +1825,35 @@ fn point_masses_and_rods_merge_as_parts_of_a_body() {
 #[test]
 fn mimic_joints_are_refused_unless_locked() {
     let dir = scratch("mimic");
-    let mut parts = chain();
-    parts[3] = joint("j1", "prismatic", "a", "b");
-    parts[4] = joint("j2", "prismatic", "b", "c").replace(
-        "</joint>",
-        r#"<mimic joint="j1" multiplier="-1" offset="0"/></joint>"#,
-    );
-    let path = urdf_scenario(&dir, &robot(&parts), "");
+    // The shipped gripper: right_finger_joint follows left_finger_joint with multiplier -1.
+    let urdf =
+        std::fs::read_to_string(root().join("validation/robots/mimic_fingers.urdf")).unwrap();
+    let grasp = |path: &Path| {
+        let text = std::fs::read_to_string(path)
+            .unwrap()
+            .replace("grasp_link = \"c\"", "grasp_link = \"mount\"");
+        std::fs::write(path, text).unwrap();
+    };
+    let path = urdf_scenario(&dir, &urdf, "");
+    grasp(&path);
     let err = Scenario::from_file(&path, &[]).unwrap_err().to_string();
     println!("{err}");
     assert!(
-        err.contains("joint 'j2'")
-            && err.contains("<mimic joint=\"j1\" multiplier=\"-1\"")
+        err.contains("joint 'right_finger_joint'")
+            && err.contains("<mimic joint=\"left_finger_joint\" multiplier=\"-1\"")
             && err.contains("lock"),
         "{err}"
     );
-    let path = urdf_scenario(&dir, &robot(&parts), "lock = { j2 = 0.01 }");
+    let path = urdf_scenario(&dir, &urdf, "lock = { right_finger_joint = -0.01 }");
+    grasp(&path);
     let sc = Scenario::from_file(&path, &["controller.damping=0.01".to_string()]).unwrap();
     assert!(sc.warnings.is_empty(), "{:?}", sc.warnings);
     let cols: Vec<&str> = sc.system.joints.iter().map(|j| j.name.as_str()).collect();
-    assert_eq!(cols, ["r/j1"]);
+    assert_eq!(
+        cols,
+        ["r/w1", "r/w2", "r/w3", "r/left_finger_joint"],
+        "the locked mimic owns no coordinate"
+    );
     std::fs::remove_dir_all(&dir).ok();
 }
 
@@ -1986,25 +2010,11 @@ fn the_default_interest_point_is_the_object_com_as_written() {
 #[test]
 fn one_robot_grasping_twice_is_refused_as_a_closed_chain() {
     let dir = scratch("two_grasps");
-    let arm = |side: &str, y: f64| {
-        [
-            link(&format!("{side}1")),
-            link(&format!("g{side}")),
-            format!(
-                r#"<joint name="j{side}" type="revolute"><parent link="torso"/><child link="{side}1"/>
-                   <origin xyz="0 {y} 0"/><axis xyz="1 0 0"/><limit lower="-1" upper="1" effort="1" velocity="1"/></joint>
-                   <joint name="f{side}" type="fixed"><parent link="{side}1"/><child link="g{side}"/>
-                   <origin xyz="0 {y} 0"/></joint>"#
-            ),
-        ]
-        .concat()
-    };
-    let urdf = format!(
-        r#"<robot name="two_arms">{}{}{}</robot>"#,
-        link("torso"),
-        arm("l", 0.5),
-        arm("r", -0.5)
-    );
+    // The shipped two-armed torso: at q = 0 its hands sit at (0, +-1.05, 0.4) m in the torso
+    // frame, so left_hand at (-1, 1.05, 0) and right_hand at (-1, -1.05, 0) on the object put
+    // both readings' torsos at (-1, 0, -0.4).
+    let urdf =
+        std::fs::read_to_string(root().join("validation/robots/two_arm_torso.urdf")).unwrap();
     std::fs::write(dir.join("two_arms.urdf"), urdf).unwrap();
     let scenario = |right_z: f64| {
         let path = dir.join(format!("s{right_z}.toml"));
@@ -2019,13 +2029,13 @@ size = [2.0, 0.6, 0.3]
 [[robot]]
 name = "left"
 urdf = "two_arms.urdf"
-grasp_link = "gl"
-position = [-1.0, 1.0, 0.0]
+grasp_link = "left_hand"
+position = [-1.0, 1.05, 0.0]
 [[robot]]
 name = "right"
 urdf = "two_arms.urdf"
-grasp_link = "gr"
-position = [-1.0, -1.0, {right_z}]
+grasp_link = "right_hand"
+position = [-1.0, -1.05, {right_z}]
 [task]
 planar = false
 [controller]

@@ -582,3 +582,35 @@ fn limits_stop_ends_the_run_at_the_first_sample_past_a_limit() {
     );
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// The robots shipped under validation/robots each open with a comment saying what they are
+/// for (before `<robot`), and the example scenarios beside them load with no warning: the
+/// bus and limits example (placeholder_base_arm.toml) and the point-mass gripper.
+#[test]
+fn shipped_robots_say_what_they_are_for_and_their_examples_load() {
+    let dir = root().join("validation/robots");
+    let mut urdfs = 0;
+    for e in std::fs::read_dir(&dir).unwrap() {
+        let p = e.unwrap().path();
+        if p.extension().is_some_and(|x| x == "urdf") {
+            let text = std::fs::read_to_string(&p).unwrap();
+            let comment = text.find("<!--");
+            let robot = text.find("<robot").unwrap();
+            assert!(
+                comment.is_some_and(|c| c < robot),
+                "{}: no comment before <robot>",
+                p.display()
+            );
+            urdfs += 1;
+        }
+    }
+    assert!(urdfs >= 7, "{urdfs} URDF files");
+    for name in ["placeholder_base_arm", "point_mass_gripper"] {
+        let sc = load(&dir.join(format!("{name}.toml")), &[]);
+        assert!(sc.warnings.is_empty(), "{name}: {:?}", sc.warnings);
+    }
+    let arm = load(&dir.join("placeholder_base_arm.toml"), &[]);
+    let base = &arm.system.bodies[arm.system.robots[0].base];
+    assert_eq!(base.name, "arm/base_link");
+    assert_eq!(base.mass, 500.005, "the 5 g base and the 500 kg bus");
+}
