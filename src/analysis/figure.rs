@@ -126,9 +126,9 @@ figures! {
     MaxJointSlip = "max_joint_slip", "m", Lower, false,
         "largest distance between the two halves of a joint anchor";
     JointLimitExcursionMax = "joint_limit_excursion_max", "rad", Lower, false,
-        "largest excursion of a joint coordinate past its position limit (a URDF <limit lower upper>) at any sample, 0 within (m for prismatic joints); the report names the joint (n/a without limits)";
+        "largest excursion of a joint coordinate past its position limit (URDF limit lower, upper) at any sample, 0 within (m for prismatic joints); the report names the joint (n/a without limits)";
     JointRateLimitExcursionMax = "joint_rate_limit_excursion_max", "rad/s", Lower, false,
-        "largest excursion of a joint's actual rate past its rate limit (a URDF <limit velocity>) at the end of any sample, 0 within (m/s for prismatic joints); the report names the joint (n/a without limits)";
+        "largest excursion of a joint's actual rate past its rate limit (URDF limit velocity) at the end of any sample, 0 within (m/s for prismatic joints); the report names the joint (n/a without limits)";
 }
 
 impl FigureId {

@@ -38,6 +38,14 @@
 //!   grasp link, in URDF order (from the root, i.e. the robot's own base, towards the grasp
 //!   link); then the remaining moving joints (other branches) in URDF document order.
 //!   `joints[i]` owns coordinate `i`.
+//! * **Overrides and a bus.** [`ImportOptions::links`] replaces fields of a link's
+//!   `<inertial>` in the parsed file before anything is checked or merged (the same as editing
+//!   the file); [`ImportOptions::bus`] adds mass properties to the body holding the URDF root
+//!   after merging, by the parallel-axis theorem ([`combine`]), given in the root link's frame.
+//! * **Limits.** A revolute or prismatic joint's `<limit lower upper>` becomes its
+//!   [`JointLimits::position`], a movable joint's `velocity` (when > 0) its
+//!   [`JointLimits::velocity`], in SI; a continuous joint, or a `<limit>` missing or all zero,
+//!   has no range. They play no part in the dynamics (the run reports or stops on them).
 //! * **Units.** Option values are in user units, degrees for revolute and continuous joints,
 //!   metres for prismatic ones; everything inside is SI.
 //!
@@ -49,7 +57,8 @@
 //! non-physical inertial (negative or non-finite mass, a tensor that is not finite, not
 //! positive definite or breaks the triangle inequality, a massless link with inertia), a
 //! floating, planar or spherical joint, option keys naming no movable joint, a locked value
-//! outside the limits. A massless link is accepted (the scenario warns when a moving joint
+//! outside the limits, a `links` override naming no link or with an unphysical value, an
+//! unphysical bus. A massless link is accepted (the scenario warns when a moving joint
 //! holds it). One floating joint is tolerated: the one joining a massless, invisible URDF root
 //! such as `world` to the robot (a common way of saying "free base"); root and joint are
 //! dropped with a warning, since freefloat's free-floating base is implicit.
