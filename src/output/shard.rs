@@ -129,11 +129,11 @@ fn crc(bytes: &[u8]) -> String {
 }
 
 /// The fingerprint of a scenario: the CRC-32 of everything a run uses (name, model, initial
-/// state, controller, plants' settings, agreement target, samples), each `{:?}`-printed, which
+/// state, controller, plants' settings, agreement target, limit policies, samples), each `{:?}`-printed, which
 /// gives every bit of every number. Where it was read from is not part of it.
 pub fn scenario_fingerprint(sc: &Scenario) -> String {
     let text = format!(
-        "{:?}|{:?}|{:?}|{:?}|{:?}|{:?}|{:?}|{}",
+        "{:?}|{:?}|{:?}|{:?}|{:?}|{:?}|{:?}|{:?}|{}",
         sc.name,
         sc.system,
         sc.initial,
@@ -141,6 +141,7 @@ pub fn scenario_fingerprint(sc: &Scenario) -> String {
         sc.control,
         sc.plants,
         sc.agreement_target,
+        sc.limits,
         sc.samples
     );
     crc(text.as_bytes())
