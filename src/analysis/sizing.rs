@@ -6,9 +6,10 @@
 //! target there, that run *is* the plant's run. Otherwise it runs at twice the level; if that
 //! meets the target it is the run, and if not, each figure still above the target is taken as
 //! `C h^p` through the two pilots ([`substeps_for`], as `converge` fits it), and the plant
-//! runs at the largest count the figures need, raised by [`MARGIN`]. A figure that does not
-//! fall with the step between the pilots cannot be sized: the plant then runs at the count its
-//! settings give, and the report says so. Every choice is recorded ([`SubstepSizing`]) so the
+//! runs at the largest count the figures need, raised by [`MARGIN`]; a count past
+//! [`MAX_SUBSTEPS`] is refused before anything else runs. A figure that does not fall with the
+//! step between the pilots cannot be sized: the plant then runs at the count its settings give,
+//! and the report and a note say so. Every choice is recorded ([`SubstepSizing`]) so the
 //! report can say what was chosen and why, and the run's own figures say whether it held.
 
 use super::convergence::substeps_for;
@@ -33,6 +34,28 @@ pub const SIZED_BY: [FigureId; 3] = [
     FigureId::RelativeLinearMomentumDrift,
 ];
 
+/// Why a sized job could not run.
+#[derive(Debug, thiserror::Error)]
+pub enum SizingError {
+    /// A pilot or the run failed.
+    #[error(transparent)]
+    Run(#[from] RunError),
+    /// The fit asks for more substeps than a sample may take.
+    #[error(
+        "{plant} cannot meet the {target:e} agreement target within the {MAX_SUBSTEPS} substeps \
+         a sample may take: {why}; ask for less (engine.target) or give a count \
+         (engine.substeps, mujoco.substeps)"
+    )]
+    Unreachable {
+        /// The plant.
+        plant: &'static str,
+        /// The target asked for.
+        target: f64,
+        /// What the pilots said.
+        why: String,
+    },
+}
+
 /// One pilot run.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct Pilot {
@@ -54,8 +77,6 @@ pub enum Choice {
     PilotMet,
     /// Fitted through the two pilots, raised by the margin.
     Fitted,
-    /// The fit asks for more than a sample may take: the run is at the limit.
-    AtLimit,
     /// A figure does not fall with the step between the pilots: the run is at the count the
     /// settings give.
     DoesNotConverge,
@@ -106,7 +127,7 @@ pub fn size_engines(
     engines: &[&'static PlantKind],
     mode: Mode,
     interrupted: impl Fn() -> bool + Sync,
-) -> Result<(Vec<EngineRun>, Vec<SubstepSizing>), RunError> {
+) -> Result<(Vec<EngineRun>, Vec<SubstepSizing>), SizingError> {
     let given = |kind| EngineRun {
         kind,
         settings: sc.plants.clone(),
@@ -162,7 +183,7 @@ pub fn size_engines(
         }
         let second = round(&second_levels)?;
         for (((i, _), p1), (p2, run)) in second_levels.iter().copied().zip(firsts).zip(second) {
-            let (run, record) = fitted(sc, engines[i], p1, p2, run);
+            let (run, record) = fitted(sc, engines[i], p1, p2, run)?;
             runs[i] = run;
             records[i] = Some(record);
         }
@@ -262,14 +283,15 @@ fn pilot_met(
 
 /// The count from two pilots `p1` (coarse) and `p2` (twice its substeps) that did not both
 /// meet the target: the second is the run if it meets it; otherwise each figure is fitted
-/// (see the module), and `run2` (the second pilot's run) is dropped.
+/// (see the module), and `run2` (the second pilot's run) is dropped. A count past
+/// [`MAX_SUBSTEPS`] is refused ([`SizingError::Unreachable`]).
 fn fitted(
     sc: &Scenario,
     kind: &'static PlantKind,
     p1: Pilot,
     p2: Pilot,
     run2: EngineRun,
-) -> (EngineRun, SubstepSizing) {
+) -> Result<(EngineRun, SubstepSizing), SizingError> {
     let target = sc.agreement_target;
     let (first, second) = (p1.substeps, p2.substeps);
     let period = sc.control.period;
@@ -290,7 +312,7 @@ fn fitted(
         }
     });
     if meets(&p2, target) {
-        return (run2, pilot_met(sc, kind, vec![p1, p2], orders, needed));
+        return Ok((run2, pilot_met(sc, kind, vec![p1, p2], orders, needed)));
     }
     let names = SIZED_BY.map(|id| id.name());
     let record = |substeps, predicted, choice, why| SubstepSizing {
@@ -322,34 +344,42 @@ fn fitted(
                 .map(|p| format!(", order {p:.2}"))
                 .unwrap_or_default()
         );
-        return (given, record(n, [None; 3], Choice::DoesNotConverge, why));
+        return Ok((given, record(n, [None; 3], Choice::DoesNotConverge, why)));
     }
     let fitted = needed.iter().flatten().copied().max().unwrap_or(second);
-    let raised = (fitted as f64 * (1.0 + MARGIN)).ceil() as usize;
-    let (n, choice) = if raised > MAX_SUBSTEPS {
-        (MAX_SUBSTEPS, Choice::AtLimit)
-    } else {
-        (raised.max(second + 1), Choice::Fitted)
-    };
-    let predicted: [Option<f64>; 3] = std::array::from_fn(|i| {
-        orders[i].map(|p| p2.figures[i] * (second as f64 / n as f64).powf(p))
-    });
     let decisive = needed
         .iter()
         .position(|&x| x == Some(fitted))
         .map_or("", |i| names[i]);
-    let why = match choice {
-        Choice::AtLimit => format!(
-            "fitted through the pilots at {first} and {second} substeps (e = C h^p), \
-             {decisive} needs more than the {MAX_SUBSTEPS} a sample may take: the run is at \
-             {MAX_SUBSTEPS}"
-        ),
-        _ => format!(
-            "fitted through the pilots at {first} and {second} substeps (e = C h^p), {decisive} \
-             needs {fitted}; {n} with the {:.0}% margin",
-            MARGIN * 100.0
-        ),
-    };
+    let raised = (fitted as f64 * (1.0 + MARGIN)).ceil() as usize;
+    if raised > MAX_SUBSTEPS {
+        let at = |i: usize| format!("{:.2e} and {:.2e}", p1.figures[i], p2.figures[i]);
+        let i = names.iter().position(|n| *n == decisive).unwrap_or(0);
+        return Err(SizingError::Unreachable {
+            plant: kind.name,
+            target,
+            why: format!(
+                "fitted through the pilots at {first} and {second} substeps ({} there, order \
+                 {:.2}), {decisive} needs {}",
+                at(i),
+                orders[i].unwrap_or(f64::NAN),
+                if fitted > MAX_SUBSTEPS {
+                    format!("more than {MAX_SUBSTEPS}")
+                } else {
+                    format!("{raised} with the {:.0}% margin", MARGIN * 100.0)
+                }
+            ),
+        });
+    }
+    let n = raised.max(second + 1);
+    let predicted: [Option<f64>; 3] = std::array::from_fn(|i| {
+        orders[i].map(|p| p2.figures[i] * (second as f64 / n as f64).powf(p))
+    });
+    let why = format!(
+        "fitted through the pilots at {first} and {second} substeps (e = C h^p), {decisive} \
+         needs {fitted}; {n} with the {:.0}% margin",
+        MARGIN * 100.0
+    );
     let mut settings = sc.plants.clone();
     (kind.set_substeps)(&mut settings, n);
     let run = EngineRun {
@@ -357,7 +387,7 @@ fn fitted(
         settings,
         finished: None,
     };
-    (run, record(n, predicted, choice, why))
+    Ok((run, record(n, predicted, Choice::Fitted, why)))
 }
 
 /// The count `kind` runs at from the scenario's settings as given (what its recorded settings
@@ -379,7 +409,7 @@ pub fn sized_job(
     mode: Mode,
     interrupted: impl Fn() -> bool + Sync,
     observe: impl Fn(usize, usize) -> Result<(), Stop> + Sync,
-) -> Result<(Job, Vec<SubstepSizing>), RunError> {
+) -> Result<(Job, Vec<SubstepSizing>), SizingError> {
     let (runs, sizing) = size_engines(sc, engines, mode, interrupted)?;
     Ok((run_job_with(sc, runs, mode, observe)?, sizing))
 }

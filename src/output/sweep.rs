@@ -16,11 +16,11 @@
 
 use super::plots::{sweep_plot, PlotError, SweepSeries};
 use super::report::Report;
-use crate::analysis::sizing::sized_job;
+use crate::analysis::sizing::{sized_job, SizingError};
 use crate::analysis::{analyze_job, FigureDef, FigureId, FIGURES};
 use crate::plant::{registry, PlantKind};
 use crate::run::sweep::{Plan, Variant};
-use crate::run::{Mode, RunError, Stop};
+use crate::run::{Mode, Stop};
 use crate::scenario::Scenario;
 use std::path::PathBuf;
 
@@ -38,7 +38,7 @@ pub fn variant_report(
     engines: &[&'static PlantKind],
     mode: Mode,
     stop: impl Fn() -> bool + Sync,
-) -> Result<Report, RunError> {
+) -> Result<Report, SizingError> {
     let (job, sizing) = sized_job(sc, engines, mode, &stop, |_, _| {
         if stop() {
             Err(Stop::Interrupted)

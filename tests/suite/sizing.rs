@@ -170,3 +170,33 @@ fn bad_substeps_and_targets_are_refused_by_name() {
         assert!(err.contains(field) && err.contains(rule), "{set}: {err}");
     }
 }
+
+/// A target no count within the 10 000-substep limit reaches is refused after the pilots, with
+/// the figures that say so and what to change; the run exits non-zero and writes nothing.
+#[test]
+fn a_target_past_the_substep_limit_is_refused_and_nothing_is_written() {
+    let dir = super::support::scratch("sizing", "unreachable");
+    let out = super::support::freefloat(&[
+        "run",
+        "ror",
+        "--set",
+        "engine.target=1e-10",
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    println!("{err}");
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    for want in [
+        "multibody cannot meet the 1e-10 agreement target",
+        "within the 10000 substeps",
+        "pilots at 2 and 4 substeps",
+        "order 1.00",
+        "engine.target",
+        "engine.substeps",
+    ] {
+        assert!(err.contains(want), "{want}: {err}");
+    }
+    assert!(super::support::entries(&dir).is_empty(), "nothing written");
+    std::fs::remove_dir_all(&dir).ok();
+}
