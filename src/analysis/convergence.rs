@@ -96,6 +96,9 @@ pub struct Convergence {
     /// The fewest substeps per sample that meet the agreement target, extrapolated from the
     /// two finest levels.
     pub substeps_for_target: SubstepsForTarget,
+    /// The replay run again at `substeps_for_target.all` substeps (`freefloat converge` runs
+    /// it): the figures met there and its cost, measured; `None` where there is no count.
+    pub at_target: Option<Level>,
 }
 
 /// The default agreement target (`engine.target`): the median relative GJM prediction error
@@ -124,7 +127,9 @@ pub fn short_of_target(figures: &Figures, target: f64) -> Vec<(FigureId, f64)> {
 /// values `e_c`, `e_f` at the two finest levels (substep lengths `h_c > h_f`): the figure is taken
 /// as `C h^p` with `p = ln(e_c / e_f) / ln(h_c / h_f)` (1 for rapier's first-order integrator),
 /// so `h* = h_f (target / e_f)^(1/p)` and the count is `ceil(T / h*)`. `None` where the figure
-/// does not fall with the substep between those levels (`p < 0.5`) or is zero at both. A count
+/// does not fall with the substep between those levels (`p < 0.5`) or is zero at both, unless
+/// it meets the target from some level on (an engine at round-off): then that level's count,
+/// measured (an upper bound on the fewest). A count
 /// beyond [`MAX_SUBSTEPS`], more than a sample may take (a target of 1e-300), is given as
 /// `MAX_SUBSTEPS + 1`: more than the limit.
 ///
@@ -255,14 +260,22 @@ pub fn convergence(sc: &Scenario, runs: &ConvergenceRuns, target: f64) -> Conver
         ep = d0.fixed_rows::<3>(0).norm();
         ea = d0.fixed_rows::<3>(3).norm().to_degrees();
     }
+    // The fit through the two finest levels; where a figure does not fall with the step there
+    // (an engine at round-off) but meets the target from some level on, that level's count,
+    // measured.
     let for_target = |f: fn(&Level) -> f64| {
         let n = levels.len();
-        (n >= 2)
+        let fit = (n >= 2)
             .then(|| {
                 let (c, fi) = (&levels[n - 2], &levels[n - 1]);
                 substeps_for(period, (c.h, f(c)), (fi.h, f(fi)), target)
             })
-            .flatten()
+            .flatten();
+        let from = levels
+            .iter()
+            .rposition(|l| f(l).is_nan() || f(l) > target)
+            .map_or(0, |i| i + 1);
+        fit.or_else(|| (from < n).then(|| levels[from].substeps))
     };
     let gjm_median = for_target(|l| l.gjm_median);
     let angular_momentum_drift = for_target(|l| l.angular_momentum_drift);
@@ -290,5 +303,6 @@ pub fn convergence(sc: &Scenario, runs: &ConvergenceRuns, target: f64) -> Conver
         extrapolated_position: ep,
         extrapolated_attitude_deg: ea,
         substeps_for_target,
+        at_target: None,
     }
 }

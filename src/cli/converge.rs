@@ -2,11 +2,12 @@
 
 use super::args::ConvergeArgs;
 use super::common::{
-    install_interrupt, interrupted, load, output_set, write_and_commit, Interrupted,
+    install_interrupt, interrupted, load, output_set, width, write_and_commit, Interrupted,
 };
 use super::Outcome;
 use anyhow::{bail, Context, Result};
-use freefloat::analysis::convergence::convergence;
+use freefloat::analysis::convergence::{convergence, Convergence};
+use freefloat::output::table::Table;
 use freefloat::run::studies::convergence_runs_until;
 use freefloat::scenario::MAX_SUBSTEPS;
 
@@ -47,7 +48,13 @@ pub fn converge(args: ConvergeArgs) -> Result<Outcome> {
     for &plant in &args.engine.0 {
         let runs = convergence_runs_until(&sc, plant, &args.substeps, interrupted)
             .with_context(|| format!("convergence study of '{}'", sc.name))?;
-        let study = convergence(&sc, &runs, args.target);
+        let mut study = convergence(&sc, &runs, args.target);
+        // The count the fit asks for, run: what it meets and what it costs, measured.
+        if let Some(n) = study.substeps_for_target.all.filter(|&n| n <= MAX_SUBSTEPS) {
+            let at = convergence_runs_until(&sc, plant, &[n], interrupted)
+                .with_context(|| format!("'{}' at {n} substeps", sc.name))?;
+            study.at_target = convergence(&sc, &at, args.target).levels.pop();
+        }
         say!(
             "convergence of {} ({} drive) on '{}', T = {} s",
             plant.name,
@@ -160,11 +167,26 @@ pub fn converge(args: ConvergeArgs) -> Result<Outcome> {
             show(t.linear_momentum_drift),
             show(t.all)
         );
-        say!("  (the replay's figures; check a closed-loop run at that count with --substeps)\n");
+        match &study.at_target {
+            Some(l) => say!(
+                "  run at {}: GJM median {:.2e}, angular drift {:.2e},\n  linear drift {:.2e}, \
+                 {:.2} s (the replay's figures;\n  a closed-loop run sizes itself: substeps = \
+                 \"auto\")\n",
+                l.substeps,
+                l.gjm_median,
+                l.angular_momentum_drift,
+                l.linear_momentum_drift,
+                l.cost_us_per_sample * 1e-6 * sc.samples() as f64
+            ),
+            None => say!("  (the replay's figures)\n"),
+        }
         studies.push(study);
     }
     if interrupted() {
         return Err(Interrupted.into());
+    }
+    if studies.len() > 1 {
+        say!("{}", comparison(&sc.name, sc.samples(), &studies));
     }
     let json = if studies.len() == 1 {
         serde_json::to_string_pretty(&studies[0])?
@@ -174,4 +196,69 @@ pub fn converge(args: ConvergeArgs) -> Result<Outcome> {
     write_and_commit(files, &staged, json.as_bytes())?;
     say!("study:  {}", path.display());
     Ok(Outcome::Success)
+}
+
+/// The engines of a study side by side (issue 19 item 4): per engine its drive, the final
+/// attitude difference at the finest level and its parts, their fitted orders, the fewest
+/// substeps that meet the target, and the replay at that count: its wall time and the largest
+/// agreement figure it met.
+fn comparison(scenario: &str, samples: usize, studies: &[Convergence]) -> String {
+    let target = studies[0].substeps_for_target.target;
+    let mut t = Table::new(
+        [
+            "engine",
+            "drive",
+            "total [deg]",
+            "order",
+            "drive [deg]",
+            "order",
+            "integr. [deg]",
+            "order",
+            "substeps",
+            "run [s]",
+            "met",
+        ]
+        .map(String::from),
+    );
+    for c in studies {
+        let Some(f) = c.levels.last() else { continue };
+        let o = &c.orders;
+        let n = c.substeps_for_target.all;
+        t.row([
+            c.engine.clone(),
+            c.drive.clone(),
+            format!("{:.3e}", f.final_attitude_deg),
+            format!("{:.2}", o.final_attitude),
+            format!("{:.3e}", f.drive_final_attitude_deg),
+            format!("{:.2}", o.drive_attitude),
+            format!("{:.3e}", f.integrator_final_attitude_deg),
+            format!("{:.2}", o.integrator_attitude),
+            match n {
+                None => "no fit".into(),
+                Some(n) if n > MAX_SUBSTEPS => format!(">{MAX_SUBSTEPS}"),
+                Some(n) => n.to_string(),
+            },
+            c.at_target.as_ref().map_or_else(
+                || "-".into(),
+                |l| format!("{:.2}", l.cost_us_per_sample * 1e-6 * samples as f64),
+            ),
+            c.at_target.as_ref().map_or_else(
+                || "-".into(),
+                |l| {
+                    let worst = l
+                        .gjm_median
+                        .max(l.angular_momentum_drift)
+                        .max(l.linear_momentum_drift);
+                    format!("{worst:.1e}")
+                },
+            ),
+        ]);
+    }
+    format!(
+        "engines compared on '{scenario}' (the replay; at the finest level, and the fewest \
+         substeps per sample that meet {target:e}, run: its wall time and the largest of its \
+         median GJM error and momentum drifts):\n{}\n\
+         (an order of a part at round-off, e.g. a kinematic drive's 1e-13, is noise)\n",
+        t.render(width())
+    )
 }

@@ -78,6 +78,8 @@ pub fn run(args: RunArgs) -> Result<Outcome> {
         }
     }
 
+    // The wall time of the whole simulation, the pilots of `substeps = "auto"` included.
+    let started = std::time::Instant::now();
     let job = sized_job(&sc, engines, mode, interrupted, |_, _| {
         bar.inc(1);
         if interrupted() {
@@ -88,6 +90,7 @@ pub fn run(args: RunArgs) -> Result<Outcome> {
     });
     bar.finish_and_clear();
     let (job, sizing) = job.with_context(|| format!("running scenario '{}'", sc.name))?;
+    let wall_time = started.elapsed().as_secs_f64();
     let analyses = analyze_job(&sc, &job);
     let report = Report::of(&sc, &job, &analyses).with_sizing(sizing);
 
@@ -185,7 +188,7 @@ pub fn run(args: RunArgs) -> Result<Outcome> {
             "mode": mode.name(),
             "samples": n,
             "plants": report.plants.iter().map(|(p, _)| p.clone()).collect::<Vec<_>>(),
-            "wall_time_s": job.wall_time,
+            "wall_time_s": wall_time,
             "files": written,
             "headline": headline,
             "notes": notes,
@@ -233,7 +236,7 @@ pub fn run(args: RunArgs) -> Result<Outcome> {
         s.push_str(&wrap(&line, width(), 6));
     }
     if !engines.is_empty() {
-        writeln!(s, "wall time {:.2} s", job.wall_time)?;
+        writeln!(s, "wall time {wall_time:.2} s (the pilots included)")?;
     }
     writeln!(s)?;
     s.push_str(&report.table(width()));
@@ -249,7 +252,7 @@ pub fn run(args: RunArgs) -> Result<Outcome> {
             s,
             "log:    {} ({mb:.1} MB, written in {secs:.2} s after a {:.2} s run)",
             path.display(),
-            job.wall_time
+            wall_time
         )?;
     }
     for (_, f) in plots {

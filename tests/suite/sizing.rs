@@ -200,3 +200,55 @@ fn a_target_past_the_substep_limit_is_refused_and_nothing_is_written() {
     assert!(super::support::entries(&dir).is_empty(), "nothing written");
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// `converge --engine all` puts the engines on one page (issue 19 item 4): per engine its
+/// orders and the fewest substeps for the target, and that count run again. The multibody's run
+/// at its count meets the target to the fit's accuracy (1%: the count is the fit's, with no
+/// margin, and the fit predicts the figures to 0.1% on the shipped scenarios).
+#[test]
+fn converge_compares_the_engines_and_runs_each_at_its_count() {
+    let dir = super::support::scratch("sizing", "compare");
+    let d = dir.to_str().unwrap();
+    let out = super::support::freefloat(&[
+        "converge",
+        SPATIAL,
+        "--engine",
+        "all",
+        "--substeps",
+        "2,4",
+        "--set",
+        "task.duration=3",
+        "--set",
+        "task.hold=0.5",
+        "--out",
+        d,
+    ]);
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let table = &text[text.find("engines compared").expect("the comparison")..];
+    println!("{table}");
+    for engine in ["multibody", "impulse"] {
+        assert!(table.contains(engine), "{engine} in the table");
+    }
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("spatial.converge.json")).unwrap())
+            .unwrap();
+    let multibody = &json[0];
+    assert_eq!(multibody["engine"], "multibody");
+    let n = multibody["substeps_for_target"]["all"].as_u64().unwrap();
+    let at = &multibody["at_target"];
+    assert_eq!(at["substeps"].as_u64(), Some(n));
+    for f in [
+        "gjm_median",
+        "angular_momentum_drift",
+        "linear_momentum_drift",
+    ] {
+        let v = at[f].as_f64().unwrap();
+        assert!(v <= 1.01e-5, "{f} {v} at {n} substeps");
+    }
+    std::fs::remove_dir_all(&dir).ok();
+}
