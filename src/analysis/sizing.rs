@@ -1,16 +1,16 @@
 //! `substeps = "auto"`: each engine plant sized to the agreement target by pilot runs.
 //!
-//! A plant that is sized by its step ([`Sizing::Pilots`]) runs first at its cheapest pilot
-//! level, under the job's own drive and probes. If every agreement figure (the median relative
-//! GJM prediction error, both relative momentum drifts: [`SIZED_BY`]) already meets the
-//! target there, that run *is* the plant's run. Otherwise it runs at twice the level; if that
-//! meets the target it is the run, and if not, each figure still above the target is taken as
-//! `C h^p` through the two pilots ([`substeps_for`], as `converge` fits it), and the plant
-//! runs at the largest count the figures need, raised by [`MARGIN`]; a count past
-//! [`MAX_SUBSTEPS`] is refused before anything else runs. A figure that does not fall with the
-//! step between the pilots cannot be sized: the plant then runs at the count its settings give,
-//! and the report and a note say so. Every choice is recorded ([`SubstepSizing`]) so the
-//! report can say what was chosen and why, and the run's own figures say whether it held.
+//! A plant that is sized by its step ([`Sizing::Pilots`]) runs at its cheapest pilot level and
+//! at twice that, side by side, under the job's own drive and probes. If every agreement figure
+//! (the median relative GJM prediction error, both relative momentum drifts: [`SIZED_BY`])
+//! meets the target at the first level, that run *is* the plant's run; else if the second
+//! meets it, that one is; if not, each figure still above the target is taken as `C h^p`
+//! through the two pilots ([`substeps_for`], as `converge` fits it), and the plant runs at the
+//! largest count the figures need, raised by [`MARGIN`]; a count past [`MAX_SUBSTEPS`] is
+//! refused before anything else runs. A figure that does not fall with the step between the
+//! pilots cannot be sized: the plant then runs at the count its settings give, and the report
+//! and a note say so. Every choice is recorded ([`SubstepSizing`]) so the report can say what
+//! was chosen and why, and the run's own figures say whether it held.
 
 use super::convergence::substeps_for;
 use super::figure::FigureId;
@@ -120,8 +120,8 @@ fn pilot_figures(sc: &Scenario, traj: &Trajectory) -> [f64; 3] {
 
 /// Sizes each of `engines` whose settings ask for it; returns each engine's run (with its
 /// settings, and its finished run where a pilot is the run) and a record per engine asked to be
-/// sized. The pilots of all engines run side by side, one round per level; `interrupted` stops
-/// them between samples.
+/// sized. The pilots of all engines, both levels, run side by side in one round; `interrupted`
+/// stops them between samples.
 pub fn size_engines(
     sc: &Scenario,
     engines: &[&'static PlantKind],
@@ -167,23 +167,26 @@ pub fn size_engines(
             Mode::Replay => Drive::Replay(run_reference(sc)?.applied_rates()),
             Mode::ClosedLoop => Drive::ClosedLoop,
         };
-        let round =
-            |levels: &[(usize, usize)]| pilot_round(sc, engines, levels, &drive, &interrupted);
-        let first = round(&pilot)?;
-        let mut second_levels = Vec::new();
-        let mut firsts = Vec::new();
-        for ((i, m), (p, run)) in pilot.iter().copied().zip(first) {
-            if meets(&p, sc.agreement_target) {
-                records[i] = Some(pilot_met(sc, engines[i], vec![p], [None; 3], [Some(m); 3]));
-                runs[i] = run;
+        // Both levels of every engine in one round, side by side: on a machine of several
+        // cores the second level costs no wall time; where the first meets the target, the
+        // second is dropped.
+        let levels: Vec<(usize, usize)> = pilot
+            .iter()
+            .flat_map(|&(i, m)| [(i, m), (i, 2 * m)])
+            .collect();
+        let mut done = pilot_round(sc, engines, &levels, &drive, &interrupted)?.into_iter();
+        for &(i, m) in &pilot {
+            let (Some((p1, run1)), Some((p2, run2))) = (done.next(), done.next()) else {
+                break;
+            };
+            let (run, record) = if meets(&p1, sc.agreement_target) {
+                (
+                    run1,
+                    pilot_met(sc, engines[i], vec![p1], [None; 3], [Some(m); 3]),
+                )
             } else {
-                second_levels.push((i, 2 * m));
-                firsts.push(p);
-            }
-        }
-        let second = round(&second_levels)?;
-        for (((i, _), p1), (p2, run)) in second_levels.iter().copied().zip(firsts).zip(second) {
-            let (run, record) = fitted(sc, engines[i], p1, p2, run)?;
+                fitted(sc, engines[i], p1, p2, run2)?
+            };
             runs[i] = run;
             records[i] = Some(record);
         }
