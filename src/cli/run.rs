@@ -301,12 +301,12 @@ fn agreement_note(
         .abs();
         return Some(format!(
             "{plant} does not model this system: its probed Jacobian columns are up to \
-             {:.0}% off J* (a model error, not a step error), its object runs up to {divergence:.3} \
-             deg off the reference's course and ends {tracking:.3} deg off its tracking error; \
-             {list} against the {target:e} target at {substeps} substeps. Its joints are \
-             PGS-solved velocity motors: more PGS iterations (--set \
-             engine.pgs_iterations={}, now {}) bring it closer; the multibody models the same \
-             system exactly",
+             {:.0}% off J* (a model error, not a step error), its object runs up to \
+             {divergence:.2e} deg off the reference's course and its final attitude error is \
+             {tracking:.2e} deg from the reference's; {list} against the {target:e} target at \
+             {substeps} substeps. Its joints are PGS-solved velocity motors: more PGS \
+             iterations (--set engine.pgs_iterations={}, now {}) bring it closer; the \
+             multibody models the same system exactly",
             probed * 100.0,
             (4 * sc.plants.engine.pgs_iterations).min(1000),
             sc.plants.engine.pgs_iterations

@@ -252,3 +252,141 @@ fn converge_compares_the_engines_and_runs_each_at_its_count() {
     }
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// A light 7-joint arm of the iiwa class (issue 20 target; written for the project: 25.5 kg in
+/// seven links of 0.13-0.40 m about alternating z / y axes, holding a 10 kg object), a fast
+/// 3-D turn of the object: the count `"auto"` picks is within 20% of the fewest that meets the
+/// target. Checked from both sides: the run at the chosen count meets it, and at the chosen
+/// count over 1.2 a figure misses, so the fewest is more than chosen / 1.2.
+#[test]
+fn on_a_light_seven_joint_arm_auto_is_within_20_percent_of_the_fewest() {
+    let sc = Scenario::from_toml(&light_arm_toml(), std::path::Path::new("<light arm>"), &[])
+        .expect("the light arm loads");
+    let mass: f64 = sc.system.bodies.iter().map(|b| b.mass).sum();
+    assert!((mass - 35.5).abs() < 1e-9, "arm and object: {mass} kg");
+    let target = sc.agreement_target;
+    let (job, sizing) = sized_job(&sc, &[&MULTIBODY], Mode::ClosedLoop, || false, go).unwrap();
+    let z = &sizing[0];
+    println!("{} substeps: {}", z.substeps, z.why);
+    assert_eq!(z.choice, Choice::Fitted, "{}", z.why);
+    let met = own_figures(&sc, &job.trajectories[1]);
+    for id in SIZED_BY {
+        assert!(met.value(id) <= target, "{}: {}", id.name(), met.value(id));
+    }
+    let fewer = (z.substeps as f64 / 1.2).floor() as usize;
+    let mut at = sc.clone();
+    at.plants.engine.substeps = fewer;
+    at.plants.engine.auto_substeps = false;
+    let job = run_job(&at, &[&MULTIBODY], Mode::ClosedLoop, go).unwrap();
+    let f = own_figures(&at, &job.trajectories[1]);
+    let worst = SIZED_BY
+        .map(|id| f.value(id))
+        .into_iter()
+        .fold(0.0, f64::max);
+    println!("at {fewer} substeps the largest agreement figure is {worst:.4e}");
+    assert!(
+        worst > target,
+        "{fewer} substeps already meet the target: {worst}"
+    );
+}
+
+/// The light arm's scenario: the links from the object (the grasp) to the base.
+fn light_arm_toml() -> String {
+    // (length [m], axis, mass [kg]) from the flange to the base, iiwa-like proportions.
+    let links: [(f64, [f64; 3], f64); 7] = [
+        (0.126, [0.0, 0.0, 1.0], 0.5),
+        (0.20, [0.0, 1.0, 0.0], 1.5),
+        (0.20, [0.0, 0.0, 1.0], 2.5),
+        (0.40, [0.0, 1.0, 0.0], 3.5),
+        (0.20, [0.0, 0.0, 1.0], 4.0),
+        (0.40, [0.0, 1.0, 0.0], 5.5),
+        (0.34, [0.0, 0.0, 1.0], 8.0),
+    ];
+    let angles = [10.0, -30.0, 15.0, 60.0, -20.0, -35.0, 5.0];
+    let mut s = String::from(
+        "name = \"light_arm\"\n\n[object]\nname = \"object\"\nmass = 10.0\n\
+         inertia = { ixx = 0.15, iyy = 0.15, izz = 0.15 }\ncom = [0.0, 0.0, 0.0]\n\
+         size = [0.3, 0.3, 0.3]\n\n[[robot]]\nname = \"arm\"\n",
+    );
+    let mut at = -0.15;
+    for (i, (l, axis, m)) in links.iter().enumerate() {
+        // A rod of length l along x, radius 0.06 m: I = m (3 r^2 + l^2) / 12 across it.
+        let (ix, iy) = (
+            m * 0.06 * 0.06 / 2.0,
+            m * (3.0 * 0.06 * 0.06 + l * l) / 12.0,
+        );
+        s.push_str(&format!(
+            "\n  [[robot.link]]\n  name = \"arm/link{}\"\n  position = [{at}, 0.0, 0.0]\n{}  \
+             axis = [{}, {}, {}]\n  angle_deg = {}\n  mass = {m}\n  \
+             inertia = {{ ixx = {ix}, iyy = {iy}, izz = {iy} }}\n  com = [{}, 0.0, 0.0]\n  \
+             size = [{l}, 0.12, 0.12]\n",
+            i + 1,
+            if i == 0 {
+                "  rpy_deg = [0.0, 0.0, 180.0]\n"
+            } else {
+                ""
+            },
+            axis[0],
+            axis[1],
+            axis[2],
+            angles[i],
+            l / 2.0
+        ));
+        at = *l;
+    }
+    s.push_str(
+        "\n[task]\nrotation_deg = 20.0\naxis = [0.2, 0.3, 1.0]\ntranslation = [0.0, 0.0, 0.0]\n\
+         duration = 2.0\nhold = 0.5\nplanar = false\n\n[controller]\nperiod = 0.01\n\
+         gain = [-0.3]\ncomputation_delay = 1\ncommunication_delay = 1\nnull_space = \"none\"\n\
+         damping = 0.0\n\n[engine]\nsubsteps = \"auto\"\n",
+    );
+    s
+}
+
+/// The impulse-joint plant is a beside-view (issue 20 item 2): where it does not model the system
+/// (on `spatial` its probed Jacobian columns are 78% off J*), the note says so in those words,
+/// with its figures and the fix, not as a missed GJM median alone; the sized multibody beside it
+/// has no note.
+#[test]
+fn a_plant_that_does_not_model_the_system_is_told_so() {
+    let dir = super::support::scratch("sizing", "notes");
+    let out = super::support::freefloat(&[
+        "run",
+        SPATIAL,
+        "--engine",
+        "all",
+        "--json",
+        "--no-log",
+        "--no-plots",
+        "--set",
+        "task.duration=3",
+        "--set",
+        "task.hold=0.5",
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let notes: Vec<&str> = v["notes"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|n| n.as_str().unwrap())
+        .collect();
+    println!("{notes:#?}");
+    assert_eq!(notes.len(), 1, "only the impulse plant misses: {notes:?}");
+    for want in [
+        "impulse does not model this system",
+        "probed Jacobian columns are up to",
+        "off J* (a model error, not a step error)",
+        "gjm_prediction_error_median",
+        "engine.pgs_iterations=32, now 8",
+    ] {
+        assert!(notes[0].contains(want), "{want}: {}", notes[0]);
+    }
+    std::fs::remove_dir_all(&dir).ok();
+}
