@@ -52,6 +52,14 @@ pub struct Level {
     pub cost_us_per_sample: f64,
 }
 
+impl Level {
+    /// The wall time of the level's engine run of `samples` samples \[s\] (from its cost per
+    /// sample; indicative).
+    pub fn wall_time_s(&self, samples: usize) -> f64 {
+        self.cost_us_per_sample * 1e-6 * samples as f64
+    }
+}
+
 /// Observed orders in h (least squares over every level).
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct Orders {
@@ -105,22 +113,30 @@ pub struct Convergence {
 /// and both momentum drifts (relative to their scales) at most 1e-5.
 pub use crate::scenario::AGREEMENT_TARGET;
 
-/// The agreement figures of an engine plant's `figures` that exceed `target`, with their
-/// values: the median GJM prediction error and the two relative momentum drifts (the figures
-/// [`AGREEMENT_TARGET`] sizes the substeps by). Empty when the engine meets the target.
+/// The agreement figures the target bounds and the substeps are sized by, in this order: the
+/// median GJM prediction error and the two relative momentum drifts.
+pub const AGREEMENT_FIGURES: [FigureId; 3] = [
+    FigureId::GjmPredictionErrorMedian,
+    FigureId::RelativeAngularMomentumDrift,
+    FigureId::RelativeLinearMomentumDrift,
+];
+
+/// Whether an agreement figure `v` meets `target`. A NaN meets nothing: a figure that could not
+/// be computed is short.
+pub fn meets(v: f64, target: f64) -> bool {
+    v <= target
+}
+
+/// The [`AGREEMENT_FIGURES`] of an engine plant's `figures` that miss `target`, with their
+/// values. Empty when the engine meets the target.
 pub fn short_of_target(figures: &Figures, target: f64) -> Vec<(FigureId, f64)> {
-    [
-        FigureId::GjmPredictionErrorMedian,
-        FigureId::RelativeAngularMomentumDrift,
-        FigureId::RelativeLinearMomentumDrift,
-    ]
-    .into_iter()
-    .filter_map(|id| {
-        let v = figures.value(id);
-        // NaN counts as short: a figure that could not be computed meets nothing.
-        (v.is_nan() || v > target).then_some((id, v))
-    })
-    .collect()
+    AGREEMENT_FIGURES
+        .into_iter()
+        .filter_map(|id| {
+            let v = figures.value(id);
+            (!meets(v, target)).then_some((id, v))
+        })
+        .collect()
 }
 
 /// The fewest substeps per sample at which each agreement figure meets [`target`], from its
@@ -273,7 +289,7 @@ pub fn convergence(sc: &Scenario, runs: &ConvergenceRuns, target: f64) -> Conver
             .flatten();
         let from = levels
             .iter()
-            .rposition(|l| f(l).is_nan() || f(l) > target)
+            .rposition(|l| !meets(f(l), target))
             .map_or(0, |i| i + 1);
         fit.or_else(|| (from < n).then(|| levels[from].substeps))
     };

@@ -2,7 +2,7 @@
 //!
 //! A plant that is sized by its step ([`Sizing::Pilots`]) runs at its cheapest pilot level and
 //! at twice that, side by side, under the job's own drive and probes. If every agreement figure
-//! (the median relative GJM prediction error, both relative momentum drifts: [`SIZED_BY`])
+//! (the median relative GJM prediction error, both relative momentum drifts: [`AGREEMENT_FIGURES`])
 //! meets the target at the first level, that run *is* the plant's run; else if the second
 //! meets it, that one is; if not, each figure still above the target is taken as `C h^p`
 //! through the two pilots ([`substeps_for`], as `converge` fits it), and the plant runs at the
@@ -12,8 +12,7 @@
 //! and a note say so. Every choice is recorded ([`SubstepSizing`]) so the report can say what
 //! was chosen and why, and the run's own figures say whether it held.
 
-use super::convergence::substeps_for;
-use super::figure::FigureId;
+use super::convergence::{meets, substeps_for, AGREEMENT_FIGURES};
 use super::plant::{figures, series, Budget};
 use crate::plant::{Plant, PlantKind, Sizing};
 use crate::run::{
@@ -26,13 +25,6 @@ use crate::scenario::{Scenario, MAX_SUBSTEPS};
 /// fraction (5%: the pilots' fit predicts the run's figures to 0.1% on the shipped scenarios, whose
 /// figures are first order from 2 substeps on; the run's own figures are checked after).
 pub const MARGIN: f64 = 0.05;
-
-/// The three agreement figures a plant is sized by, in this order.
-pub const SIZED_BY: [FigureId; 3] = [
-    FigureId::GjmPredictionErrorMedian,
-    FigureId::RelativeAngularMomentumDrift,
-    FigureId::RelativeLinearMomentumDrift,
-];
 
 /// Why a sized job could not run.
 #[derive(Debug, thiserror::Error)]
@@ -61,7 +53,7 @@ pub enum SizingError {
 pub struct Pilot {
     /// Substeps per sample.
     pub substeps: usize,
-    /// The agreement figures of [`SIZED_BY`], in that order (relative).
+    /// The agreement figures of [`AGREEMENT_FIGURES`], in that order (relative).
     pub figures: [f64; 3],
     /// Its wall time \[s\] (the round's: the pilots of every engine run side by side); not in
     /// the report, which reruns write byte for byte.
@@ -89,11 +81,11 @@ pub enum Choice {
 pub struct SubstepSizing {
     /// The plant.
     pub plant: String,
-    /// The target every figure of [`SIZED_BY`] is to meet.
+    /// The target every figure of [`AGREEMENT_FIGURES`] is to meet.
     pub target: f64,
     /// The pilot runs, cheapest first (none for a plant not sized).
     pub pilots: Vec<Pilot>,
-    /// The order of each figure of [`SIZED_BY`] between the two pilots (`None` without two
+    /// The order of each figure of [`AGREEMENT_FIGURES`] between the two pilots (`None` without two
     /// pilots, or where a figure is zero at either).
     pub orders: [Option<f64>; 3],
     /// The fewest substeps each figure needs from the fit (`None` where it cannot be sized;
@@ -110,12 +102,12 @@ pub struct SubstepSizing {
     pub why: String,
 }
 
-/// The agreement figures of a pilot's run, in [`SIZED_BY`] order.
+/// The agreement figures of a pilot's run, in [`AGREEMENT_FIGURES`] order.
 fn pilot_figures(sc: &Scenario, traj: &Trajectory) -> [f64; 3] {
     // Against itself: the divergence series is not wanted, only the engine's own figures.
     let s = series(&sc.system, traj, traj);
     let f = figures(sc.control.space, traj, &s, &[], &Budget::zero());
-    SIZED_BY.map(|id| f.value(id))
+    AGREEMENT_FIGURES.map(|id| f.value(id))
 }
 
 /// Sizes each of `engines` whose settings ask for it; returns each engine's run (with its
@@ -179,7 +171,7 @@ pub fn size_engines(
             let (Some((p1, run1)), Some((p2, run2))) = (done.next(), done.next()) else {
                 break;
             };
-            let (run, record) = if meets(&p1, sc.agreement_target) {
+            let (run, record) = if pilot_meets(&p1, sc.agreement_target) {
                 (
                     run1,
                     pilot_met(sc, engines[i], vec![p1], [None; 3], [Some(m); 3]),
@@ -194,9 +186,9 @@ pub fn size_engines(
     Ok((runs, records.into_iter().flatten().collect()))
 }
 
-/// Whether every agreement figure of `p` meets `target` (a NaN meets nothing).
-fn meets(p: &Pilot, target: f64) -> bool {
-    p.figures.iter().all(|&v| !v.is_nan() && v <= target)
+/// Whether every agreement figure of `p` meets `target`.
+fn pilot_meets(p: &Pilot, target: f64) -> bool {
+    p.figures.iter().all(|&v| meets(v, target))
 }
 
 /// One round of pilots: engine `i` of `engines` at `m` substeps for each `(i, m)` of `levels`,
@@ -306,18 +298,18 @@ fn fitted(
     // A figure already within the target at a pilot needs no more than that pilot's count.
     let needed: [Option<usize>; 3] = std::array::from_fn(|i| {
         let (e1, e2) = (p1.figures[i], p2.figures[i]);
-        if e1 <= target {
+        if meets(e1, target) {
             Some(first)
-        } else if e2 <= target {
+        } else if meets(e2, target) {
             Some(second)
         } else {
             substeps_for(period, (h1, e1), (h2, e2), target)
         }
     });
-    if meets(&p2, target) {
+    if pilot_meets(&p2, target) {
         return Ok((run2, pilot_met(sc, kind, vec![p1, p2], orders, needed)));
     }
-    let names = SIZED_BY.map(|id| id.name());
+    let names = AGREEMENT_FIGURES.map(|id| id.name());
     let record = |substeps, predicted, choice, why| SubstepSizing {
         plant: kind.name.to_string(),
         target,

@@ -176,7 +176,7 @@ pub fn converge(args: ConvergeArgs) -> Result<Outcome> {
                 l.gjm_median,
                 l.angular_momentum_drift,
                 l.linear_momentum_drift,
-                l.cost_us_per_sample * 1e-6 * sc.samples() as f64
+                l.wall_time_s(sc.samples())
             ),
             None => say!("  (the replay's figures)\n"),
         }
@@ -238,10 +238,9 @@ fn comparison(scenario: &str, samples: usize, studies: &[Convergence]) -> String
                 Some(n) if n > MAX_SUBSTEPS => format!(">{MAX_SUBSTEPS}"),
                 Some(n) => n.to_string(),
             },
-            c.at_target.as_ref().map_or_else(
-                || "-".into(),
-                |l| format!("{:.2}", l.cost_us_per_sample * 1e-6 * samples as f64),
-            ),
+            c.at_target
+                .as_ref()
+                .map_or_else(|| "-".into(), |l| format!("{:.2}", l.wall_time_s(samples))),
             c.at_target.as_ref().map_or_else(
                 || "-".into(),
                 |l| {

@@ -53,8 +53,8 @@ pub fn probe_samples(n: usize) -> Vec<usize> {
 
 /// Runs `sc` on the reference plant and on `engines`, each at the count its settings give
 /// (`substeps = "auto"` is resolved a layer up, by `analysis::sizing::sized_job`, which the
-/// commands use; here an "auto" engine runs at its section's default count), closed loop (each plant with its own
-/// controller) or, in [`Mode::Replay`], the engines open loop on the reference run's joint
+/// commands use; here an "auto" engine runs at its section's default count), closed loop
+/// (each plant with its own controller) or, in [`Mode::Replay`], the engines open loop on the reference run's joint
 /// rates. Every plant is probed at the first, middle and last sample. `observe(plant, k)` sees
 /// each sample of each plant (plants numbered as the job's trajectories) and may stop the run.
 pub fn run_job(
@@ -96,37 +96,20 @@ pub fn run_job_with(
 ) -> Result<Job, RunError> {
     use rayon::prelude::*;
     let probe_at = probe_samples(sc.samples());
-    let reference = registry::reference();
+    // Plant `i` of the job is trajectory `i`: the reference, then the engines. The plants run
+    // are those without a finished run; `job_index[p]` is plant `p`'s place in the job.
+    let mut plants = vec![registry::reference().build(&sc.system, &sc.initial, &sc.plants)?];
+    let mut job_index = vec![0];
     let mut settings = vec![sc.plants.clone()];
-    settings.extend(engines.iter().map(|e| e.settings.clone()));
-    let mut plants: Vec<Box<dyn Plant>> = Vec::new();
-    // Plant `i` of the job is trajectory `i`; `slots[i]` is its index among the plants run.
-    let mut slots = Vec::new();
-    let mut finished = vec![None];
-    for (i, e) in std::iter::once((reference, None))
-        .chain(engines.into_iter().map(|e| (e.kind, e.finished)))
-        .enumerate()
-    {
-        match e.1 {
-            Some(t) => {
-                slots.push(None);
-                finished.push(Some(t));
-            }
-            None => {
-                slots.push(Some(plants.len()));
-                plants.push(e.0.build(&sc.system, &sc.initial, &settings[i])?);
-                if i > 0 {
-                    finished.push(None);
-                }
-            }
+    let mut finished: Vec<Option<Trajectory>> = vec![None];
+    for (i, e) in (1..).zip(engines) {
+        if e.finished.is_none() {
+            plants.push(e.kind.build(&sc.system, &sc.initial, &e.settings)?);
+            job_index.push(i);
         }
+        settings.push(e.settings);
+        finished.push(e.finished);
     }
-    // Observed by job plant index.
-    let job_index: Vec<usize> = slots
-        .iter()
-        .enumerate()
-        .filter_map(|(i, s)| s.map(|_| i))
-        .collect();
     let started = std::time::Instant::now();
     let mut refs: Vec<&mut dyn Plant> = plants
         .iter_mut()

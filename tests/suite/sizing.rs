@@ -3,7 +3,8 @@
 //! shortened to 3 s of motion and 0.5 s of hold so that a test runs in seconds.
 
 use super::support::{own_figures, preset};
-use freefloat::analysis::sizing::{sized_job, Choice, SIZED_BY};
+use freefloat::analysis::convergence::AGREEMENT_FIGURES;
+use freefloat::analysis::sizing::{sized_job, Choice};
 use freefloat::analysis::FigureId;
 use freefloat::plant::rapier::{IMPULSE, MULTIBODY};
 use freefloat::run::{run_job, Mode, Stop};
@@ -50,7 +51,7 @@ fn auto_sizes_the_multibody_to_the_fewest_substeps_that_meet_the_target() {
         [2, 4]
     );
     let figures = own_figures(&sc, &job.trajectories[1]);
-    for (i, id) in SIZED_BY.iter().enumerate() {
+    for (i, id) in AGREEMENT_FIGURES.iter().enumerate() {
         let p = z.orders[i].expect("every figure has an order");
         let (want, got) = (z.predicted[i].unwrap(), figures.value(*id));
         println!(
@@ -70,7 +71,7 @@ fn auto_sizes_the_multibody_to_the_fewest_substeps_that_meet_the_target() {
     assert!(!settings.engine.auto_substeps, "the plant ran at a count");
 
     let fitted = z.needed.iter().flatten().copied().max().unwrap();
-    let decisive = SIZED_BY[z.needed.iter().position(|&n| n == Some(fitted)).unwrap()];
+    let decisive = AGREEMENT_FIGURES[z.needed.iter().position(|&n| n == Some(fitted)).unwrap()];
     let fewer = (fitted as f64 * 0.85).floor() as usize;
     let n = fewer.to_string();
     let sc_fewer = spatial(&[&format!("engine.substeps={n}")]);
@@ -270,7 +271,7 @@ fn on_a_light_seven_joint_arm_auto_is_within_20_percent_of_the_fewest() {
     println!("{} substeps: {}", z.substeps, z.why);
     assert_eq!(z.choice, Choice::Fitted, "{}", z.why);
     let met = own_figures(&sc, &job.trajectories[1]);
-    for id in SIZED_BY {
+    for id in AGREEMENT_FIGURES {
         assert!(met.value(id) <= target, "{}: {}", id.name(), met.value(id));
     }
     let fewer = (z.substeps as f64 / 1.2).floor() as usize;
@@ -279,7 +280,7 @@ fn on_a_light_seven_joint_arm_auto_is_within_20_percent_of_the_fewest() {
     at.plants.engine.auto_substeps = false;
     let job = run_job(&at, &[&MULTIBODY], Mode::ClosedLoop, go).unwrap();
     let f = own_figures(&at, &job.trajectories[1]);
-    let worst = SIZED_BY
+    let worst = AGREEMENT_FIGURES
         .map(|id| f.value(id))
         .into_iter()
         .fold(0.0, f64::max);
