@@ -55,13 +55,15 @@
 //! `joint 'y'`) and the rule: text that does not parse, duplicate names, a joint naming a
 //! missing link, a link with two parents, a loop, several roots, an unknown grasp link, a
 //! non-physical inertial (negative or non-finite mass, a tensor that is not finite, not
-//! positive definite or breaks the triangle inequality, a massless link with inertia), a
-//! floating, planar or spherical joint, option keys naming no movable joint, a locked value
-//! outside the limits, a `links` override naming no link or with an unphysical value, an
-//! unphysical bus. A massless link is accepted (the scenario warns when a moving joint
-//! holds it). One floating joint is tolerated: the one joining a massless, invisible URDF root
-//! such as `world` to the robot (a common way of saying "free base"); root and joint are
-//! dropped with a warning, since freefloat's free-floating base is implicit.
+//! positive definite or breaks the triangle inequality), a floating, planar or spherical
+//! joint, option keys naming no movable joint, a locked value outside the limits, a `links`
+//! override naming no link or with an unphysical value, an unphysical bus. A massless link is
+//! accepted (the scenario warns when a moving joint holds it), and so is a massless link with
+//! a non-zero `<inertia>`: its tensor is dropped with a warning, or kept by
+//! `placeholder_inertia = "keep"`. One floating joint is tolerated: the one joining a
+//! massless, invisible URDF root such as `world` to the robot (a common way of saying "free
+//! base"); root and joint are dropped with a warning, since freefloat's free-floating base is
+//! implicit.
 
 use super::read::MESH_MAX_BYTES;
 use crate::model::{
@@ -1093,16 +1095,6 @@ struct Group {
     links: Vec<usize>,
 }
 
-/// A joint of the re-rooted tree between groups: parent group, child group, frames, axis, kind.
-type GroupJoint = (
-    usize,
-    usize,
-    Isometry3<f64>,
-    Isometry3<f64>,
-    Unit<Vector3<f64>>,
-    JointKind,
-);
-
 struct Builder<'a> {
     robot: &'a urdf_rs::Robot,
     tree: &'a Tree,
@@ -1188,26 +1180,37 @@ impl Builder<'_> {
                 .filter(|&j| !on_path[j] && matches!(self.motions[j], Motion::Moving { .. })),
         );
 
-        // Joints in the new direction; those on the path reversed (`Joint::reversed`).
-        let mut new_joints: Vec<GroupJoint> = Vec::with_capacity(coords.len());
+        // Joints in the new direction, between groups (re-indexed to bodies below); those on
+        // the path from the grasp to the URDF root are reversed (`Joint::reversed`).
+        let mut joints: Vec<Joint> = Vec::with_capacity(coords.len());
         for &j in &coords {
             let Motion::Moving { kind, axis } = self.motions[j] else {
                 unreachable!("coordinates are moving joints")
             };
             let (pl, cl) = tree.joint_links[j];
-            let parent_frame = in_body[pl] * pose_isometry(&robot.joints[j].origin);
-            let child_frame = in_body[cl];
-            let (pg, cg) = (group_of[pl], group_of[cl]);
-            new_joints.push(if on_path[j] {
-                (cg, pg, child_frame, parent_frame, -axis, kind)
+            let urdf_direction = Joint {
+                name: format!("{}/{}", self.name, robot.joints[j].name),
+                kind,
+                parent: group_of[pl],
+                child: group_of[cl],
+                parent_frame: in_body[pl] * pose_isometry(&robot.joints[j].origin),
+                child_frame: in_body[cl],
+                axis,
+                limits: JointLimits {
+                    position: limits_of(&robot.joints[j]),
+                    velocity: rate_limit_of(&robot.joints[j]),
+                },
+            };
+            joints.push(if on_path[j] {
+                urdf_direction.reversed()
             } else {
-                (pg, cg, parent_frame, child_frame, axis, kind)
+                urdf_direction
             });
         }
         // Body order: depth first from the grasp group, children in coordinate order.
         let mut kids = vec![Vec::new(); groups.len()];
-        for nj in &new_joints {
-            kids[nj.0].push(nj.1);
+        for joint in &joints {
+            kids[joint.parent].push(joint.child);
         }
         let mut body_of_group = vec![usize::MAX; groups.len()];
         let mut group_order = Vec::with_capacity(groups.len());
@@ -1220,6 +1223,10 @@ impl Builder<'_> {
             }
         }
         debug_assert_eq!(group_order.len(), groups.len(), "the groups form a tree");
+        for joint in &mut joints {
+            joint.parent = body_of_group[joint.parent];
+            joint.child = body_of_group[joint.child];
+        }
 
         let mut bodies: Vec<Body> = group_order
             .iter()
@@ -1233,23 +1240,6 @@ impl Builder<'_> {
                 &in_body[root],
             );
         }
-        let joints: Vec<Joint> = new_joints
-            .iter()
-            .zip(&coords)
-            .map(|(&(p, c, pf, cf, axis, kind), &j)| Joint {
-                name: format!("{}/{}", self.name, robot.joints[j].name),
-                kind,
-                parent: body_of_group[p],
-                child: body_of_group[c],
-                parent_frame: pf,
-                child_frame: cf,
-                axis,
-                limits: JointLimits {
-                    position: limits_of(&robot.joints[j]),
-                    velocity: rate_limit_of(&robot.joints[j]),
-                },
-            })
-            .collect();
 
         let mut initial_q = Vec::with_capacity(coords.len());
         let mut initial_written = Vec::with_capacity(coords.len());
