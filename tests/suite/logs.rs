@@ -343,6 +343,9 @@ fn round_trip_reads_back_exactly() {
     std::fs::remove_dir_all(&dir).ok();
 }
 
+/// The writer stages nothing itself (the run's output set gives it a path in its staging folder
+/// and renames the set): it writes the path it is given, removes it when dropped unfinished, and
+/// never writes through or over what is already there.
 #[test]
 fn failed_log_leaves_nothing_behind() {
     let sc = short();
@@ -351,40 +354,39 @@ fn failed_log_leaves_nothing_behind() {
     let dir = scratch("failed");
     let path = dir.join("run.mcap");
     let (_, _, log) = logged_run(&sc, &path, Some(20));
-    assert!(
-        log.temp_path().exists(),
-        "the temporary file exists while writing"
-    );
-    assert!(log.temp_path().starts_with(&dir));
-    assert!(!path.exists());
-    drop(log);
+    assert_eq!(log.path(), path);
     assert_eq!(
         entries(&dir),
-        Vec::<String>::new(),
-        "no log, no temporary file"
+        vec!["run.mcap".to_string()],
+        "the log is written in place, with no temporary file of its own"
     );
+    drop(log);
+    assert_eq!(entries(&dir), Vec::<String>::new(), "no log left");
 
     // A complete log that is never finished (e.g. the report failed).
     let (_, _, log) = logged_run(&sc, &path, None);
     drop(log);
-    assert_eq!(
-        entries(&dir),
-        Vec::<String>::new(),
-        "no log, no temporary file"
-    );
+    assert_eq!(entries(&dir), Vec::<String>::new(), "no log left");
 
-    // finish fails at the rename (the final path is a non-empty directory): the error names
-    // the path and the temporary file is removed.
+    // Something is already at the path (a folder, a file, a symlink to a file): the log is
+    // refused at its start, naming the path, and what was there is untouched.
     std::fs::create_dir_all(path.join("occupied")).unwrap();
-    let (_, _, log) = logged_run(&sc, &path, None);
-    let err = log
-        .finish("{}")
-        .expect_err("rename onto a directory fails")
+    let err = McapLog::create(&path, &sc.system, &[registry::reference()], &meta(&sc))
+        .expect_err("a folder at the path")
         .to_string();
-    println!("finish onto a directory: {err}");
-    assert!(err.contains(&path.display().to_string()));
-    assert_eq!(entries(&dir), vec!["run.mcap".to_string()]);
-    assert!(path.is_dir(), "the occupying directory is untouched");
+    println!("log onto a folder: {err}");
+    assert!(err.contains(&path.display().to_string()), "{err}");
+    assert!(path.join("occupied").is_dir(), "the folder is untouched");
+    std::fs::remove_dir_all(&path).unwrap();
+    let target = dir.join("target.txt");
+    std::fs::write(&target, "keep").unwrap();
+    #[cfg(unix)]
+    std::os::unix::fs::symlink(&target, &path).unwrap();
+    #[cfg(not(unix))]
+    std::fs::copy(&target, &path).unwrap();
+    McapLog::create(&path, &sc.system, &[registry::reference()], &meta(&sc))
+        .expect_err("something at the path");
+    assert_eq!(std::fs::read_to_string(&target).unwrap(), "keep");
 
     std::fs::remove_dir_all(&dir).ok();
 }

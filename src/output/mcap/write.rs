@@ -1,6 +1,8 @@
-//! The MCAP writer: one file per run, log time = simulation time, written to a temporary name
-//! and renamed into place by [`McapLog::finish`] (a log dropped unfinished removes its
-//! temporary file). See the [module documentation](super) for the layout.
+//! The MCAP writer: one file per run, log time = simulation time, written straight to a path
+//! that must not exist yet (a log dropped unfinished removes its file). It is not staged here:
+//! the run's [`OutputSet`](crate::output::files::OutputSet) gives it a path in its staging
+//! folder and renames the whole set into place, so the log is staged once. See the
+//! [module documentation](super) for the layout.
 
 use super::schema::{CompareMetrics, PlantState, SourceMetrics, METRICS_TOPIC};
 use super::LogError;
@@ -29,7 +31,6 @@ use std::fmt;
 use std::fs::File;
 use std::io::BufWriter;
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Arc;
 
 /// Name of the metadata record.
@@ -474,8 +475,7 @@ pub struct McapLog {
     // The context must outlive the channels and the writer: they hold only weak references.
     _ctx: Arc<Context>,
     writer: Option<McapWriterHandle<BufWriter<File>>>,
-    tmp_path: PathBuf,
-    final_path: PathBuf,
+    path: PathBuf,
     finished: bool,
     sys: System,
     sources: Vec<&'static PlantKind>,
@@ -490,14 +490,15 @@ pub struct McapLog {
     last_t_ns: Option<u64>,
 }
 
-static TMP_COUNTER: AtomicUsize = AtomicUsize::new(0);
-
 impl McapLog {
     /// Starts a log that [`finish`](Self::finish) will place at `path`, for the system `sys`
     /// and the sources `sources` (the first is the reference). Writes the metadata record
     /// and attaches the scenario text.
     ///
-    /// The data go to a temporary file `.<name>.tmp-<pid>-<n>` in `path`'s folder.
+    /// The data go to `path` itself, which must not exist (not even as a symlink, which is
+    /// never written through): give it a path in an
+    /// [`OutputSet`](crate::output::files::OutputSet)'s staging folder for a log that appears
+    /// whole or not at all.
     pub fn create(
         path: &Path,
         sys: &System,
@@ -516,25 +517,18 @@ impl McapLog {
                 return Err(usage(format!("source '{}' is listed twice", s.name)));
             }
         }
-        let name = path
-            .file_name()
-            .ok_or_else(|| usage("the log path has no file name".into()))?
-            .to_string_lossy()
-            .into_owned();
-        let dir = match path.parent() {
-            Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
-            _ => PathBuf::from("."),
-        };
-        let tmp_path = dir.join(format!(
-            ".{name}.tmp-{}-{}",
-            std::process::id(),
-            TMP_COUNTER.fetch_add(1, Ordering::Relaxed)
-        ));
-        let file = File::create(&tmp_path).map_err(|source| LogError::Io {
-            path: tmp_path.clone(),
-            action: "create the temporary log file",
-            source,
-        })?;
+        if path.file_name().is_none() {
+            return Err(usage("the log path has no file name".into()));
+        }
+        let file = std::fs::OpenOptions::new()
+            .write(true)
+            .create_new(true)
+            .open(path)
+            .map_err(|source| LogError::Io {
+                path: path.to_path_buf(),
+                action: "create the log file",
+                source,
+            })?;
         let opts = McapWriteOptions::new()
             .compression(Some(McapCompression::Zstd))
             .use_chunks(true)
@@ -552,9 +546,9 @@ impl McapLog {
         {
             Ok(w) => w,
             Err(source) => {
-                let _ = std::fs::remove_file(&tmp_path);
+                let _ = std::fs::remove_file(path);
                 return Err(LogError::Write {
-                    path: tmp_path,
+                    path: path.to_path_buf(),
                     action: "start",
                     source,
                 });
@@ -614,8 +608,7 @@ impl McapLog {
             offsets: None,
             _ctx: ctx,
             writer: Some(writer),
-            tmp_path,
-            final_path: path.to_path_buf(),
+            path: path.to_path_buf(),
             finished: false,
             sys: sys.clone(),
             sources: sources.to_vec(),
@@ -663,14 +656,9 @@ impl McapLog {
         self.offsets.as_deref()
     }
 
-    /// The path the finished log will have.
+    /// The file being written.
     pub fn path(&self) -> &Path {
-        &self.final_path
-    }
-
-    /// The temporary file being written.
-    pub fn temp_path(&self) -> &Path {
-        &self.tmp_path
+        &self.path
     }
 
     fn with_writer(
@@ -679,11 +667,11 @@ impl McapLog {
         f: impl FnOnce(&McapWriterHandle<BufWriter<File>>) -> Result<(), FoxgloveError>,
     ) -> Result<(), LogError> {
         let w = self.writer.as_ref().ok_or_else(|| LogError::Usage {
-            path: self.tmp_path.clone(),
+            path: self.path.clone(),
             message: "the log is already closed".into(),
         })?;
         f(w).map_err(|source| LogError::Write {
-            path: self.tmp_path.clone(),
+            path: self.path.clone(),
             action,
             source,
         })
@@ -705,7 +693,7 @@ impl McapLog {
         metrics: &[SourceMetrics],
     ) -> Result<(), LogError> {
         let usage = |message: String| LogError::Usage {
-            path: self.final_path.clone(),
+            path: self.path.clone(),
             message,
         };
         if samples.len() != self.sources.len() || metrics.len() + 1 != self.sources.len() {
@@ -788,9 +776,8 @@ impl McapLog {
         Ok(())
     }
 
-    /// Attaches `report_json` as `report.json`, closes the file (summary, indexes), syncs it
-    /// to disk and renames it to its final path, which it returns. On error the temporary
-    /// file is removed.
+    /// Attaches `report_json` as `report.json`, closes the file (summary, indexes) and syncs
+    /// it to disk; returns its path. On error the file is removed.
     pub fn finish(mut self, report_json: &str) -> Result<PathBuf, LogError> {
         self.with_writer("attach report.json", |w| {
             w.attach(&McapAttachment {
@@ -802,52 +789,36 @@ impl McapLog {
             })
         })?;
         let writer = self.writer.take().ok_or_else(|| LogError::Usage {
-            path: self.tmp_path.clone(),
+            path: self.path.clone(),
             message: "the log is already closed".into(),
         })?;
         let bufw = writer.close().map_err(|source| LogError::Write {
-            path: self.tmp_path.clone(),
+            path: self.path.clone(),
             action: "close",
             source,
         })?;
         let file = bufw.into_inner().map_err(|e| LogError::Io {
-            path: self.tmp_path.clone(),
+            path: self.path.clone(),
             action: "flush the log",
             source: e.into_error(),
         })?;
         file.sync_all().map_err(|source| LogError::Io {
-            path: self.tmp_path.clone(),
+            path: self.path.clone(),
             action: "sync the log to disk",
             source,
         })?;
         drop(file);
-        std::fs::rename(&self.tmp_path, &self.final_path).map_err(|source| LogError::Io {
-            path: self.final_path.clone(),
-            action: "rename the temporary log into place",
-            source,
-        })?;
         self.finished = true;
-        // Make the rename durable; not every file system supports syncing a directory.
-        if let Some(dir) = self.final_path.parent() {
-            let dir = if dir.as_os_str().is_empty() {
-                Path::new(".")
-            } else {
-                dir
-            };
-            if let Ok(d) = File::open(dir) {
-                let _ = d.sync_all();
-            }
-        }
-        Ok(self.final_path.clone())
+        Ok(self.path.clone())
     }
 }
 
 impl Drop for McapLog {
-    /// A log dropped before [`McapLog::finish`] completed removes its temporary file.
+    /// A log dropped before [`McapLog::finish`] completed removes its file.
     fn drop(&mut self) {
         if !self.finished {
             drop(self.writer.take());
-            let _ = std::fs::remove_file(&self.tmp_path);
+            let _ = std::fs::remove_file(&self.path);
         }
     }
 }
@@ -855,8 +826,7 @@ impl Drop for McapLog {
 impl fmt::Debug for McapLog {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         f.debug_struct("McapLog")
-            .field("path", &self.final_path)
-            .field("tmp_path", &self.tmp_path)
+            .field("path", &self.path)
             .field("sources", &self.sources)
             .finish_non_exhaustive()
     }
