@@ -137,8 +137,8 @@ fn check_without_a_baseline_is_an_error_not_a_regression() {
 #[test]
 fn ctrl_c_stops_a_run_with_exit_130_and_leaves_no_log() {
     let dir = std::env::temp_dir().join(format!("freefloat-sigint-{}", std::process::id()));
-    // The run takes several seconds; interrupt it while it simulates.
-    let out = support::signalled(
+    // The run takes minutes; interrupt it once it has staged its outputs.
+    let out = support::signalled_when(
         &[
             "run",
             "ror",
@@ -151,16 +151,13 @@ fn ctrl_c_stops_a_run_with_exit_130_and_leaves_no_log() {
             dir.to_str().unwrap(),
         ],
         "-INT",
-        1500,
+        || support::staging_in(&dir),
     );
     let err = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(130), "stderr: {err}");
     assert!(err.contains("interrupted"), "{err}");
     let left = support::entries(&dir);
-    assert!(
-        left.iter().all(|f| !f.contains("mcap")),
-        "files left behind: {left:?}"
-    );
+    assert!(left.is_empty(), "files left behind: {left:?}");
     std::fs::remove_dir_all(&dir).ok();
 }
 

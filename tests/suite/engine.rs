@@ -231,21 +231,48 @@ fn gjm_prediction_error_meets_its_target_on_ror() {
     );
 }
 
+/// The engine's momentum drift on R-O-R is its own step error: halving the substep halves it
+/// (rapier's integrator is first order), so no drift comes from anything the step does not cause
+/// (a model or constraint error would stay when the step shrinks). The
+/// shipped count's meeting the 1e-5 target is `auto`'s to size (tests in `sizing`), not a bound
+/// here: at a fixed count it would sit 1% under the target and test rapier's constant.
 #[test]
-fn engine_momentum_stays_near_zero_on_ror() {
+fn engine_momentum_drift_is_its_own_first_order_step_error_on_ror() {
     let (sc, t) = ror_multibody();
-    let f = own_figures(sc, &t[1]);
-    let (p, l) = (
-        f.value(FigureId::RelativeLinearMomentumDrift),
-        f.value(FigureId::RelativeAngularMomentumDrift),
-    );
-    println!("R-O-R multibody momentum drift: linear {p:.2e}, angular {l:.2e} of their scales (bound 1e-5)");
-    // First order in the substep: the shipped 33 substeps are the fewest that meet the issue's
-    // target on R-O-R (angular 9.9e-6; 32 give 1.018e-5), so this bound is the target itself.
-    assert!(
-        p <= 1e-5 && l <= 1e-5,
-        "momentum drift {p:.3e} / {l:.3e} > 1e-5"
-    );
+    let drifts = |sc: &Scenario, t: &Trajectory| {
+        let f = own_figures(sc, t);
+        [
+            f.value(FigureId::RelativeLinearMomentumDrift),
+            f.value(FigureId::RelativeAngularMomentumDrift),
+        ]
+    };
+    let m = sc.plants.engine.substeps;
+    let fine = preset("ror", &[&format!("engine.substeps={}", 2 * m)]);
+    let t_fine = freefloat::run::run_job(
+        &fine,
+        &[&freefloat::plant::rapier::MULTIBODY],
+        freefloat::run::Mode::ClosedLoop,
+        |_, _| Ok(()),
+    )
+    .unwrap();
+    let (coarse, halved) = (drifts(sc, &t[1]), drifts(&fine, &t_fine.trajectories[1]));
+    for (i, name) in ["linear", "angular"].iter().enumerate() {
+        let (d, d2) = (coarse[i], halved[i]);
+        let ratio = d / d2;
+        println!(
+            "R-O-R multibody {name} momentum drift: {d:.4e} at {m} substeps, {d2:.4e} at {}: \
+             ratio {ratio:.4}",
+            2 * m
+        );
+        // First order: the ratio is 2 up to the second-order part of the error (measured
+        // 2.0001 linear, 2.0000 angular); 0.01 allows for that part at these steps, and a drift
+        // of another cause fails (a ratio near 1 for a model or constraint error that the step
+        // does not shrink, 4 for a second-order one).
+        assert!(
+            (ratio - 2.0).abs() < 0.01,
+            "{name} drift fell by {ratio:.4} when the step halved, not 2"
+        );
+    }
 }
 
 #[test]

@@ -2,7 +2,7 @@
 //! a clear error naming the file, the field and the rule, a non-zero exit, and nothing written;
 //! or, for a run that succeeds, in a complete and consistent set of outputs.
 
-use crate::support::{self, bin, entries, freefloat, signalled};
+use crate::support::{self, bin, entries, freefloat, signalled_when, staging_in};
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 
@@ -181,7 +181,7 @@ fn signals_leave_no_output_and_a_killed_runs_leftovers_are_swept() {
     let mut long = long.to_vec();
     long.push(out.to_str().unwrap());
     for signal in ["-TERM", "-HUP", "-INT"] {
-        let r = signalled(&long, signal, 1200);
+        let r = signalled_when(&long, signal, || staging_in(&out));
         let err = String::from_utf8_lossy(&r.stderr);
         println!("kill {signal}: exit {:?}, {}", r.status.code(), err.trim());
         assert_eq!(r.status.code(), Some(130), "{signal}: {err}");

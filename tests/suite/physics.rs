@@ -3,7 +3,7 @@
 //! here), on a 3-D system where the property is not trivially true. A baseline only says that a
 //! figure moved; these say why it is right.
 
-use crate::support::{random_scenario_toml, Rng};
+use crate::support::{draw, random_system_of, Rng};
 use freefloat::algorithms::gjm::{gjm, predicted_object_twist, GjmWorkspace};
 use freefloat::algorithms::kinematics::{forward_kinematics, Kinematics};
 use freefloat::algorithms::momentum::total_momentum;
@@ -313,8 +313,7 @@ fn the_kinematic_drive_keeps_momentum_across_a_rate_step_in_3d() {
     let mut worst: f64 = 0.0;
     for (seed, chains) in [(11u64, vec![3, 4]), (12, vec![2, 3, 4]), (13, vec![5, 2])] {
         let mut rng = Rng::new(seed);
-        let text = random_scenario_toml(&mut rng, &chains);
-        let sc = Scenario::from_toml(&text, "<random>".as_ref(), &[]).expect("random system");
+        let (sc, _) = draw(random_system_of(&chains), seed).scenario();
         let sys = &sc.system;
         let mut mb = MultibodyPlant::new(sys, &sc.initial, &sc.plants.engine).unwrap();
         let steps = [

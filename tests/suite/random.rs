@@ -1,10 +1,12 @@
-//! Random robots: seeded, deterministic property tests over random trees (1-4 robots, chains of
-//! 1-7 joints, revolute and prismatic, random 3-D placements and axes, random masses and full
-//! inertia tensors that satisfy the physical rules). For each: the momentum identity, root
-//! invariance, and the engine agreeing with the GJM within a bound that scales with the
-//! substep. A failure prints the scenario TOML that reproduces it.
+//! Random robots: deterministic property tests over random trees (1-4 robots, chains of 1-7
+//! joints, revolute and prismatic, random 3-D placements and axes, random masses and full
+//! inertia tensors that satisfy the physical rules). proptest generates the robot itself
+//! (`support::RandomSystem`), so a failing case shrinks (fewer robots, shorter chains, values towards
+//! the low ends of their ranges) before it is printed as the scenario TOML that reproduces it.
+//! For each: the momentum identity, root invariance, and the engine agreeing with the GJM
+//! within a bound that scales with the substep.
 
-use crate::support::{random_scenario_toml, Rng};
+use crate::support::{random_system, Rng};
 use freefloat::algorithms::gjm::{
     conventional_object_map, object_map, predicted_object_twist, GjmWorkspace,
 };
@@ -16,11 +18,7 @@ use freefloat::state::Twist;
 use proptest::prelude::*;
 use proptest::test_runner::{Config, TestRunner};
 
-/// Random chains: 1-4 robots of 1-7 joints, and a seed for the continuous values.
-fn systems() -> impl Strategy<Value = (Vec<usize>, u64)> {
-    (prop::collection::vec(1usize..=7, 1..=4), any::<u64>())
-}
-
+/// A deterministic runner (the same cases on every machine), nothing persisted.
 fn runner(cases: u32) -> TestRunner {
     TestRunner::new_with_rng(
         Config {
@@ -34,47 +32,43 @@ fn runner(cases: u32) -> TestRunner {
     )
 }
 
-fn scenario(chains: &[usize], seed: u64) -> (Scenario, String) {
-    let text = random_scenario_toml(&mut Rng::new(seed), chains);
-    let sc = Scenario::from_toml(&text, std::path::Path::new("<random>"), &[])
-        .unwrap_or_else(|e| panic!("generated scenario invalid: {e}\n{text}"));
-    (sc, text)
-}
-
 #[test]
 fn random_trees_satisfy_the_momentum_identity_and_root_invariance() {
     let worst = std::cell::Cell::new((0.0f64, 0.0f64));
     runner(64)
-        .run(&systems(), |(chains, seed)| {
-            let (sc, text) = scenario(&chains, seed);
-            let sys = &sc.system;
-            let mut ws = GjmWorkspace::new(sys);
-            let kin = Kinematics::of(sys, &sc.initial);
-            let map = object_map(sys, &kin, &mut ws).unwrap();
-            let qdot = Rng::new(seed ^ 1).dvector(sys.dof(), 1.0);
-            let tw = &map * &qdot;
-            let twists = body_twists(sys, &kin, &Twist::from_slice(tw.as_slice()), &qdot);
-            let m = total_momentum(sys, &kin, &twists);
-            let (sl, sa) = momentum_scale(sys, &kin, &twists);
-            let rg = system_com(sys, &kin).norm();
-            let rel = (m.linear.norm() / sl).max(m.angular.norm() / (sa + rg * sl));
-            // Same round-off argument as the invariants module, over up to 29 bodies.
-            prop_assert!(rel < 1e-11, "momentum residual {rel:.3e}\n{text}");
-            for robot in &sys.robots {
-                let conv = conventional_object_map(sys, &sc.initial, robot.base).unwrap();
-                let err = (&conv - &map).abs().max() / map.abs().max();
-                worst.set((worst.get().0, worst.get().1.max(err)));
-                // Re-rooting inverts a different (6 x 6) locked inertia: mass ratios up to 300
-                // cost a few digits more than the paper's systems.
-                prop_assert!(
-                    err < 1e-9,
-                    "root invariance {err:.3e} at '{}'\n{text}",
-                    sys.bodies[robot.base].name
-                );
-            }
-            worst.set((worst.get().0.max(rel), worst.get().1));
-            Ok(())
-        })
+        .run(
+            &(random_system(1..=4, 1..=7), any::<u64>()),
+            |(random, seed)| {
+                let (sc, text) = random.scenario();
+                let sys = &sc.system;
+                let mut ws = GjmWorkspace::new(sys);
+                let kin = Kinematics::of(sys, &sc.initial);
+                let map = object_map(sys, &kin, &mut ws).unwrap();
+                let qdot = Rng::new(seed ^ 1).dvector(sys.dof(), 1.0);
+                let tw = &map * &qdot;
+                let twists = body_twists(sys, &kin, &Twist::from_slice(tw.as_slice()), &qdot);
+                let m = total_momentum(sys, &kin, &twists);
+                let (sl, sa) = momentum_scale(sys, &kin, &twists);
+                let rg = system_com(sys, &kin).norm();
+                let rel = (m.linear.norm() / sl).max(m.angular.norm() / (sa + rg * sl));
+                // Same round-off argument as the invariants module, over up to 29 bodies.
+                prop_assert!(rel < 1e-11, "momentum residual {rel:.3e}\n{text}");
+                for robot in &sys.robots {
+                    let conv = conventional_object_map(sys, &sc.initial, robot.base).unwrap();
+                    let err = (&conv - &map).abs().max() / map.abs().max();
+                    worst.set((worst.get().0, worst.get().1.max(err)));
+                    // Re-rooting inverts a different (6 x 6) locked inertia: mass ratios up to 300
+                    // cost a few digits more than the paper's systems.
+                    prop_assert!(
+                        err < 1e-9,
+                        "root invariance {err:.3e} at '{}'\n{text}",
+                        sys.bodies[robot.base].name
+                    );
+                }
+                worst.set((worst.get().0.max(rel), worst.get().1));
+                Ok(())
+            },
+        )
         .unwrap();
     let (w0, w1) = worst.get();
     println!("64 random trees: momentum residual <= {w0:.2e}, root invariance <= {w1:.2e}");
@@ -99,9 +93,9 @@ fn random_trees_engine_agrees_with_the_gjm_within_a_step_scaled_bound() {
     let worst = std::cell::Cell::new(0.0f64);
     runner(12)
         .run(
-            &(prop::collection::vec(1usize..=5, 1..=3), any::<u64>()),
-            |(chains, seed)| {
-                let (sc, text) = scenario(&chains, seed);
+            &(random_system(1..=3, 1..=5), any::<u64>()),
+            |(random, seed)| {
+                let (sc, text) = random.scenario();
                 let rates = Rng::new(seed ^ 2).dvector(sc.system.dof(), 0.1);
                 let e16 = engine_error(&sc, 16, &rates);
                 let e32 = engine_error(&sc, 32, &rates);

@@ -7,7 +7,8 @@ use freefloat::output::mcap::{DisplayOffsets, LogMeta};
 use freefloat::output::report::settings_json;
 use freefloat::run::Trajectory;
 use freefloat::scenario::{self, Scenario};
-use nalgebra::{DVector, Vector3};
+use nalgebra::{DVector, Matrix3, UnitQuaternion, Vector3};
+use proptest::prelude::*;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
@@ -23,23 +24,49 @@ pub fn freefloat(args: &[&str]) -> Output {
     bin().args(args).output().expect("freefloat runs")
 }
 
-/// Starts the binary with `args`, sends it `signal` (`-INT`, `-TERM`, ...) after `after_ms`
-/// milliseconds, and waits for it to exit, its output captured.
+/// Starts the binary with `args`, waits until `ready` says the command is where the test
+/// wants it (polled every 20 ms, so a slow machine only waits longer; a command that ends
+/// first, or is not ready within two minutes, fails the test), sends it `signal` (`-INT`,
+/// `-TERM`, ...) and waits for it to exit, its output captured.
 #[cfg(unix)]
-pub fn signalled(args: &[&str], signal: &str, after_ms: u64) -> Output {
-    let child = bin()
+pub fn signalled_when(args: &[&str], signal: &str, ready: impl Fn() -> bool) -> Output {
+    let mut child = bin()
         .args(args)
         .stdout(std::process::Stdio::piped())
         .stderr(std::process::Stdio::piped())
         .spawn()
         .expect("freefloat starts");
-    std::thread::sleep(std::time::Duration::from_millis(after_ms));
+    let start = std::time::Instant::now();
+    while !ready() {
+        if child.try_wait().expect("poll the child").is_some() {
+            let out = child.wait_with_output().expect("freefloat exits");
+            panic!(
+                "freefloat {args:?} ended before the signal: exit {:?}, {}",
+                out.status.code(),
+                String::from_utf8_lossy(&out.stderr)
+            );
+        }
+        if start.elapsed() > std::time::Duration::from_secs(120) {
+            let _ = child.kill();
+            panic!("freefloat {args:?} was not ready for the signal within 120 s");
+        }
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
     assert!(Command::new("kill")
         .args([signal, &child.id().to_string()])
         .status()
         .expect("kill runs")
         .success());
     child.wait_with_output().expect("freefloat exits")
+}
+
+/// Whether a command has staged its outputs in `dir`: its staging folder is there. Commands
+/// install their signal handler before they stage anything, so from then on a signal is the
+/// command's to handle (and it has outputs to clean up).
+pub fn staging_in(dir: &Path) -> bool {
+    entries(dir)
+        .iter()
+        .any(|e| e.starts_with(".freefloat-stage-") || e.starts_with(".freefloat-making-"))
 }
 
 /// Every entry of `dir` (hidden ones included), sorted; none when it does not exist.
@@ -225,20 +252,25 @@ pub fn spatial() -> Scenario {
         .expect("spatial test scenario loads")
 }
 
-/// A random physically valid system as scenario TOML: `chains[r]` links for robot r, placements,
-/// axes, masses and inertias (rotated boxes, so the triangle inequality holds and products of
-/// inertia are non-zero) drawn from `rng`. The text is what a failing property test prints, so
-/// the case can be rerun with `freefloat jacobian` or `freefloat run`.
-pub fn random_scenario_toml(rng: &mut Rng, chains: &[usize]) -> String {
-    use nalgebra::{Matrix3, UnitQuaternion};
-    let mut s = String::from("name = \"random\"\n");
-    let inertia = |rng: &mut Rng, m: f64, a: f64, b: f64, c: f64| -> String {
+/// A body: a box of `size` [m] and `mass` [kg], its inertia that of the box turned by the
+/// rotation vector `turn` [rad] (so the triangle inequality holds and the products of inertia
+/// are not zero).
+#[derive(Debug, Clone)]
+pub struct RandomBody {
+    pub mass: f64,
+    pub size: [f64; 3],
+    pub turn: [f64; 3],
+}
+
+impl RandomBody {
+    pub fn inertia_toml(&self) -> String {
+        let (m, [a, b, c]) = (self.mass, self.size);
         let d = Matrix3::from_diagonal(&Vector3::new(
             m / 12.0 * (b * b + c * c),
             m / 12.0 * (a * a + c * c),
             m / 12.0 * (a * a + b * b),
         ));
-        let r = UnitQuaternion::from_scaled_axis(rng.vector3(3.0))
+        let r = UnitQuaternion::from_scaled_axis(Vector3::from(self.turn))
             .to_rotation_matrix()
             .into_inner();
         let i = r * d * r.transpose();
@@ -251,57 +283,192 @@ pub fn random_scenario_toml(rng: &mut Rng, chains: &[usize]) -> String {
             i[(0, 2)],
             i[(1, 2)]
         )
-    };
-    let v3 = |v: Vector3<f64>| format!("[{:e}, {:e}, {:e}]", v.x, v.y, v.z);
-    let (om, oa, ob, oc) = (
-        rng.range(200.0, 2000.0),
-        rng.range(0.5, 2.5),
-        rng.range(0.5, 2.0),
-        rng.range(0.5, 2.0),
-    );
-    s += &format!(
-        "[object]\nmass = {om:e}\ninertia = {}\ncom = {}\nsize = [{oa:e}, {ob:e}, {oc:e}]\nrpy_deg = {}\n",
-        inertia(rng, om, oa, ob, oc),
-        v3(rng.vector3(0.1)),
-        v3(rng.vector3(180.0))
-    );
-    for (r, &n) in chains.iter().enumerate() {
-        s += &format!("\n[[robot]]\nname = \"r{r}\"\n");
-        for l in 0..n {
-            let prismatic = rng.uniform() < 0.2;
-            let (m, a, b, c) = if l + 1 == n {
-                (
-                    rng.range(100.0, 1500.0),
-                    rng.range(0.5, 2.0),
-                    rng.range(0.3, 1.0),
-                    rng.range(0.3, 1.0),
-                )
-            } else {
-                (
-                    rng.range(5.0, 150.0),
-                    rng.range(0.3, 1.5),
-                    rng.range(0.05, 0.3),
-                    rng.range(0.05, 0.3),
-                )
-            };
-            let mut axis = rng.vector3(1.0);
-            if axis.norm() < 0.2 {
-                axis = Vector3::z();
-            }
-            s += &format!(
-                "  [[robot.link]]\n  name = \"r{r}l{l}\"\n  joint = \"{}\"\n  position = {}\n  rpy_deg = {}\n  axis = {}\n  {}\n  mass = {m:e}\n  inertia = {}\n  com = {}\n  size = [{a:e}, {b:e}, {c:e}]\n",
-                if prismatic { "prismatic" } else { "revolute" },
-                v3(rng.vector3(1.2)),
-                v3(rng.vector3(180.0)),
-                v3(axis),
-                if prismatic { format!("offset = {:e}", rng.range(-0.2, 0.2)) } else { format!("angle_deg = {:e}", rng.range(-90.0, 90.0)) },
-                inertia(rng, m, a, b, c),
-                v3(Vector3::new(a / 2.0, 0.0, 0.0) + rng.vector3(0.05)),
-            );
-        }
     }
-    s += "\n[task]\nplanar = false\n";
-    s
+}
+
+/// One link of a chain and the joint that holds it.
+#[derive(Debug, Clone)]
+pub struct RandomLink {
+    pub prismatic: bool,
+    pub position: [f64; 3],
+    pub rpy_deg: [f64; 3],
+    /// The axis before normalising (the scenario normalises it; one shorter than 0.2 is z).
+    pub axis: [f64; 3],
+    /// The initial coordinate: deg for a revolute joint, m for a prismatic one.
+    pub coordinate: f64,
+    pub body: RandomBody,
+    /// The centre of mass off the link's middle [m].
+    pub com_offset: [f64; 3],
+}
+
+/// A system: the object and the chains of its robots.
+#[derive(Debug, Clone)]
+pub struct RandomSystem {
+    pub object: RandomBody,
+    pub object_com: [f64; 3],
+    pub object_rpy_deg: [f64; 3],
+    pub robots: Vec<Vec<RandomLink>>,
+}
+
+fn v3(a: f64) -> impl Strategy<Value = [f64; 3]> {
+    [-a..a, -a..a, -a..a]
+}
+
+fn body(
+    mass: std::ops::Range<f64>,
+    size: [std::ops::Range<f64>; 3],
+) -> impl Strategy<Value = RandomBody> {
+    (mass, size, v3(3.0)).prop_map(|(mass, size, turn)| RandomBody { mass, size, turn })
+}
+
+/// A link; the last of a chain (`hand`) is the heavy end body the arm holds the object by.
+fn link(hand: bool) -> impl Strategy<Value = RandomLink> {
+    let b = if hand {
+        body(100.0..1500.0, [0.5..2.0, 0.3..1.0, 0.3..1.0]).boxed()
+    } else {
+        body(5.0..150.0, [0.3..1.5, 0.05..0.3, 0.05..0.3]).boxed()
+    };
+    (
+        prop::bool::weighted(0.2),
+        v3(1.2),
+        v3(180.0),
+        v3(1.0),
+        -1.0..1.0f64,
+        b,
+        v3(0.05),
+    )
+        .prop_map(
+            |(prismatic, position, rpy_deg, axis, u, body, com_offset)| RandomLink {
+                prismatic,
+                position,
+                rpy_deg,
+                axis,
+                coordinate: if prismatic { 0.2 * u } else { 90.0 * u },
+                body,
+                com_offset,
+            },
+        )
+}
+
+/// A chain of `n` links, the last its hand.
+pub fn chain(n: usize) -> impl Strategy<Value = Vec<RandomLink>> {
+    (prop::collection::vec(link(false), n - 1), link(true)).prop_map(|(mut links, hand)| {
+        links.push(hand);
+        links
+    })
+}
+
+/// Systems of `robots` robots, each a chain of `links` links (the count drawn per robot).
+pub fn random_system(
+    robots: std::ops::RangeInclusive<usize>,
+    links: std::ops::RangeInclusive<usize>,
+) -> impl Strategy<Value = RandomSystem> {
+    (
+        body(200.0..2000.0, [0.5..2.5, 0.5..2.0, 0.5..2.0]),
+        v3(0.1),
+        v3(180.0),
+        prop::collection::vec(links.prop_flat_map(chain), robots),
+    )
+        .prop_map(
+            |(object, object_com, object_rpy_deg, robots)| RandomSystem {
+                object,
+                object_com,
+                object_rpy_deg,
+                robots,
+            },
+        )
+}
+
+impl RandomSystem {
+    /// The system as scenario TOML: what a failing case prints, so that it can be rerun with
+    /// `freefloat jacobian` or `freefloat run`.
+    pub fn toml(&self) -> String {
+        let v = |x: [f64; 3]| format!("[{:e}, {:e}, {:e}]", x[0], x[1], x[2]);
+        let o = &self.object;
+        let mut s = format!(
+            "name = \"random\"\n[object]\nmass = {:e}\ninertia = {}\ncom = {}\nsize = {}\nrpy_deg = {}\n",
+            o.mass,
+            o.inertia_toml(),
+            v(self.object_com),
+            v(o.size),
+            v(self.object_rpy_deg)
+        );
+        for (r, links) in self.robots.iter().enumerate() {
+            s += &format!("\n[[robot]]\nname = \"r{r}\"\n");
+            for (l, k) in links.iter().enumerate() {
+                let axis = if Vector3::from(k.axis).norm() < 0.2 {
+                    [0.0, 0.0, 1.0]
+                } else {
+                    k.axis
+                };
+                let coordinate = if k.prismatic {
+                    format!("offset = {:e}", k.coordinate)
+                } else {
+                    format!("angle_deg = {:e}", k.coordinate)
+                };
+                let com = [
+                    k.body.size[0] / 2.0 + k.com_offset[0],
+                    k.com_offset[1],
+                    k.com_offset[2],
+                ];
+                s += &format!(
+                    "  [[robot.link]]\n  name = \"r{r}l{l}\"\n  joint = \"{}\"\n  position = {}\n  rpy_deg = {}\n  axis = {}\n  {coordinate}\n  mass = {:e}\n  inertia = {}\n  com = {}\n  size = {}\n",
+                    if k.prismatic { "prismatic" } else { "revolute" },
+                    v(k.position),
+                    v(k.rpy_deg),
+                    v(axis),
+                    k.body.mass,
+                    k.body.inertia_toml(),
+                    v(com),
+                    v(k.body.size),
+                );
+            }
+        }
+        s + "\n[task]\nplanar = false\n"
+    }
+
+    /// The scenario, and its text.
+    pub fn scenario(&self) -> (Scenario, String) {
+        let text = self.toml();
+        let sc = Scenario::from_toml(&text, std::path::Path::new("<random>"), &[])
+            .unwrap_or_else(|e| panic!("generated scenario invalid: {e}\n{text}"));
+        (sc, text)
+    }
+}
+
+/// Systems whose robots are chains of exactly `chains[r]` links.
+pub fn random_system_of(chains: &[usize]) -> impl Strategy<Value = RandomSystem> {
+    (
+        body(200.0..2000.0, [0.5..2.5, 0.5..2.0, 0.5..2.0]),
+        v3(0.1),
+        v3(180.0),
+        chains.iter().map(|&n| chain(n)).collect::<Vec<_>>(),
+    )
+        .prop_map(
+            |(object, object_com, object_rpy_deg, robots)| RandomSystem {
+                object,
+                object_com,
+                object_rpy_deg,
+                robots,
+            },
+        )
+}
+
+/// One value of `strategy`, the same for the same `seed` on every machine (a fixed system for a
+/// test that is not a property run).
+pub fn draw<S: Strategy>(strategy: S, seed: u64) -> S::Value {
+    use proptest::strategy::ValueTree;
+    use proptest::test_runner::{RngAlgorithm, TestRng};
+    let mut bytes = [0u8; 32];
+    bytes[..8].copy_from_slice(&seed.to_le_bytes());
+    let mut runner = proptest::test_runner::TestRunner::new_with_rng(
+        proptest::test_runner::Config::default(),
+        TestRng::from_seed(RngAlgorithm::ChaCha, &bytes),
+    );
+    strategy
+        .new_tree(&mut runner)
+        .expect("a value of the strategy")
+        .current()
 }
 
 /// The largest change of the total momentum across the rate steps `steps` of `plant` (its

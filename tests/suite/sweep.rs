@@ -437,8 +437,8 @@ fn a_failing_variant_is_reported_and_the_others_still_run() {
 #[test]
 fn ctrl_c_stops_a_sweep_with_exit_130_and_writes_nothing() {
     let out = scratch("sigint");
-    // Each variant takes minutes; interrupt while they run.
-    let r = support::signalled(
+    // Each variant takes minutes; interrupt once the sweep has staged its outputs.
+    let r = support::signalled_when(
         &[
             "sweep",
             "ror",
@@ -450,7 +450,7 @@ fn ctrl_c_stops_a_sweep_with_exit_130_and_writes_nothing() {
             out.to_str().unwrap(),
         ],
         "-INT",
-        1500,
+        || support::staging_in(&out),
     );
     let err = String::from_utf8_lossy(&r.stderr);
     println!("exit {:?}: {}", r.status.code(), err.trim());
