@@ -1,8 +1,10 @@
 //! How closely the GJM matches a plant: one function per metric ([`metrics`]), the per-sample
 //! series and the figures reduced from them ([`plant`]), the registry of figures ([`figure`]),
-//! and the convergence study ([`convergence`]). A figure is computed here once; the report,
-//! the baselines and the MCAP log all carry that same number.
+//! the convergence study ([`convergence`]), the sizing of engine steps ([`sizing`]) and the
+//! verdict on an engine that misses the target ([`agreement`]). A figure is computed here
+//! once; the report, the baselines and the MCAP log all carry that same number.
 
+pub mod agreement;
 pub mod convergence;
 pub mod figure;
 pub mod metrics;

@@ -135,7 +135,7 @@ pub fn size_engines(
         }
         match kind.sizing {
             Sizing::Fixed { why, .. } => {
-                let n = given_count(sc, kind);
+                let n = (kind.substeps)(&sc.plants);
                 records[i] = Some(SubstepSizing {
                     plant: kind.name.to_string(),
                     target: sc.agreement_target,
@@ -327,7 +327,7 @@ fn fitted(
         finished: None,
     };
     if let Some(i) = needed.iter().position(Option::is_none) {
-        let n = given_count(sc, kind);
+        let n = (kind.substeps)(&sc.plants);
         let why = format!(
             "{} does not fall with the step between the pilots at {first} and {second} \
              substeps ({:.2e} and {:.2e}{}): the step cannot size it; the run is at the {n} \
@@ -383,14 +383,6 @@ fn fitted(
         finished: None,
     };
     Ok((run, record(n, predicted, Choice::Fitted, why)))
-}
-
-/// The count `kind` runs at from the scenario's settings as given (what its recorded settings
-/// say).
-fn given_count(sc: &Scenario, kind: &PlantKind) -> usize {
-    (kind.settings)(&sc.plants)["substeps"]
-        .as_u64()
-        .map_or(0, |n| n as usize)
 }
 
 /// A job whose engines are sized first ([`size_engines`]; a pilot that met the target is not

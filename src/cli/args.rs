@@ -35,31 +35,60 @@ pub fn parse_engines(s: &str) -> Result<Engines, String> {
     Ok(Engines(out))
 }
 
-#[derive(clap::Args)]
-pub struct RunArgs {
-    /// Scenario file or preset name (`ro`, `ror`); default: the paper's R-O-R system, embedded.
-    pub scenario: Option<String>,
+/// `--set`: scenario fields overridden, for every command that reads a scenario.
+#[derive(clap::Args, Clone, Debug)]
+pub struct SetFlag {
+    /// Override a scenario field, e.g. `--set task.hold=0` or `--set object.mass=500`
+    /// (repeatable; a sweep applies it to every variant).
+    #[arg(long = "set", value_name = "FIELD=VALUE")]
+    pub set: Vec<String>,
+}
+
+/// `--engine`: the engine plants a command runs beside the analytic stepper.
+#[derive(clap::Args, Clone, Debug)]
+pub struct EngineFlag {
     /// Plants to run beside the analytic stepper: none, all, or a comma-separated list of
-    /// engine plants (multibody, impulse).
+    /// engine plants (multibody, impulse, and mujoco when built with it).
     #[arg(long, value_parser = parse_engines, default_value = "multibody")]
     pub engine: Engines,
+}
+
+/// `--out`: the folder of a command's outputs.
+#[derive(clap::Args, Clone, Debug)]
+pub struct OutFlag {
+    /// Folder for the outputs (report, log, plots, CSV, study).
+    #[arg(long, default_value = "logs")]
+    pub out: PathBuf,
+}
+
+/// How a job runs its engines and whether it draws plots: `run` and `sweep`.
+#[derive(clap::Args, Clone, Debug)]
+pub struct JobFlags {
     /// Replay the analytic run's joint rates into the engines open loop instead of closing
     /// each engine's own loop.
     #[arg(long)]
     pub replay: bool,
+    /// Do not write the SVG plots.
+    #[arg(long)]
+    pub no_plots: bool,
+}
+
+#[derive(clap::Args)]
+pub struct RunArgs {
+    /// Scenario file or preset name (`ro`, `ror`); default: the paper's R-O-R system, embedded.
+    pub scenario: Option<String>,
+    #[command(flatten)]
+    pub engines: EngineFlag,
+    #[command(flatten)]
+    pub job: JobFlags,
     /// The rapier engines' substeps per sample, exactly (overrides `engine.substeps`, also
     /// `"auto"`).
     #[arg(long)]
     pub substeps: Option<usize>,
-    /// Override a scenario field, e.g. `--set controller.computation_delay=0`.
-    #[arg(long = "set", value_name = "FIELD=VALUE")]
-    pub set: Vec<String>,
-    /// Folder for the report and plots.
-    #[arg(long, default_value = "logs")]
-    pub out: PathBuf,
-    /// Do not write the SVG plots.
-    #[arg(long)]
-    pub no_plots: bool,
+    #[command(flatten)]
+    pub overrides: SetFlag,
+    #[command(flatten)]
+    pub out_dir: OutFlag,
     /// Where to write the MCAP log; default `<out>/<scenario>.mcap`.
     #[arg(long)]
     pub log: Option<PathBuf>,
@@ -111,9 +140,8 @@ pub struct CheckArgs {
 pub struct ConvergeArgs {
     /// Scenario file or preset name; default: the paper's R-O-R system.
     pub scenario: Option<String>,
-    /// The engine plants to study: all, or a comma-separated list (multibody, impulse).
-    #[arg(long, value_parser = parse_engines, default_value = "multibody")]
-    pub engine: Engines,
+    #[command(flatten)]
+    pub engines: EngineFlag,
     /// Substep counts to run, at least two, strictly increasing (e.g. `8,16,32,64`).
     #[arg(long, value_delimiter = ',', default_value = "1,2,4,8,16")]
     pub substeps: Vec<usize>,
@@ -121,12 +149,10 @@ pub struct ConvergeArgs {
     /// substeps the study extrapolates from its two finest levels.
     #[arg(long, default_value_t = freefloat::analysis::convergence::AGREEMENT_TARGET)]
     pub target: f64,
-    /// Override a scenario field.
-    #[arg(long = "set", value_name = "FIELD=VALUE")]
-    pub set: Vec<String>,
-    /// Folder for the study's JSON.
-    #[arg(long, default_value = "logs")]
-    pub out: PathBuf,
+    #[command(flatten)]
+    pub overrides: SetFlag,
+    #[command(flatten)]
+    pub out_dir: OutFlag,
 }
 
 #[derive(clap::Args)]
@@ -140,9 +166,8 @@ pub struct JacobianArgs {
     /// Print one JSON object instead of a table.
     #[arg(long)]
     pub json: bool,
-    /// Override a scenario field, e.g. `--set object.mass=500`.
-    #[arg(long = "set", value_name = "FIELD=VALUE")]
-    pub set: Vec<String>,
+    #[command(flatten)]
+    pub overrides: SetFlag,
 }
 
 #[derive(clap::Args)]
@@ -169,27 +194,18 @@ pub struct SweepArgs {
         requires = "random_initial"
     )]
     pub seed: u64,
-    /// Plants to run beside the analytic stepper: none, all, or a comma-separated list of
-    /// engine plants (multibody, impulse).
-    #[arg(long, value_parser = parse_engines, default_value = "multibody")]
-    pub engine: Engines,
-    /// Replay the analytic run's joint rates into the engines open loop instead of closing
-    /// each engine's own loop.
-    #[arg(long)]
-    pub replay: bool,
-    /// Override a scenario field in every variant, e.g. `--set task.hold=0`.
-    #[arg(long = "set", value_name = "FIELD=VALUE")]
-    pub set: Vec<String>,
-    /// Folder for the CSV and the plots.
-    #[arg(long, default_value = "logs")]
-    pub out: PathBuf,
+    #[command(flatten)]
+    pub engines: EngineFlag,
+    #[command(flatten)]
+    pub overrides: SetFlag,
+    #[command(flatten)]
+    pub out_dir: OutFlag,
+    #[command(flatten)]
+    pub job: JobFlags,
     /// Variants run at once, 1 to 1024; default: one per core (or `RAYON_NUM_THREADS` within
     /// the same bounds).
     #[arg(long, value_name = "N", value_parser = clap::value_parser!(u16).range(1..=1024))]
     pub threads: Option<u16>,
-    /// Do not write the SVG plots.
-    #[arg(long)]
-    pub no_plots: bool,
     /// Where the CSV goes (the part's with `--shard`, the merged one with `--merge`); default
     /// `<out>/<scenario>.sweep.csv`, or `<out>/<scenario>.sweep.part-K-of-N.csv` for a part.
     /// The plots go to `--out`.

@@ -80,82 +80,67 @@ fn stored_baseline(path: &Path) -> Result<Option<Baseline>> {
     }
 }
 
-pub fn check(args: CheckArgs, bless: bool) -> Result<Outcome> {
-    use rayon::prelude::*;
-    // The tolerances: the file named, else the repository's when run in it, else the copy
-    // built into the binary.
+/// The tolerances: the file named, else the repository's when run in it, else the copy built
+/// into the binary; with the file they came from.
+fn tolerances(args: &CheckArgs) -> Result<(Tolerances, Option<PathBuf>)> {
     const REPO_TOLERANCES: &str = "validation/tolerances.toml";
-    let tolerances_file = args.tolerances.clone().or_else(|| {
+    let file = args.tolerances.clone().or_else(|| {
         let p = PathBuf::from(REPO_TOLERANCES);
         p.exists().then_some(p)
     });
-    let tolerances = match &tolerances_file {
+    let tolerances = match &file {
         Some(path) => Tolerances::from_file(path)?,
         None => Tolerances::built_in()?,
     };
+    Ok((tolerances, file))
+}
+
+/// One scenario of a check or a blessing: as named, as read, its baseline's path and the
+/// baseline stored there (if any).
+struct Work {
+    spec: String,
+    sc: Scenario,
+    path: PathBuf,
+    stored: Option<Baseline>,
+}
+
+/// Every scenario named (default: the shipped ones) and its stored baseline, all read before
+/// anything runs, so that bad input fails at once.
+fn read_work(args: &CheckArgs) -> Result<Vec<Work>> {
     let specs = if args.scenarios.is_empty() {
         shipped_scenarios()?
     } else {
         args.scenarios.clone()
     };
-    if bless && args.scenarios.is_empty() {
-        bail!("bless one scenario at a time: name it");
-    }
-    // Every scenario and baseline is read before anything runs: bad input fails at once.
-    let mut work: Vec<(&String, Scenario, PathBuf, Option<Baseline>)> = Vec::new();
-    for spec in &specs {
-        let sc = load(spec, &[])?;
-        let path = args.baselines.join(format!("{}.json", sc.name));
-        let stored = stored_baseline(&path)?;
-        if stored.is_none() && !bless {
-            bail!(
-                "{}: no baseline for scenario '{}' (run `{}`)",
-                path.display(),
-                sc.name,
-                bless_hint(spec, &args)
-            );
-        }
-        if bless {
-            if let Some((first, _, _, _)) = work.iter().find(|(_, o, _, _)| o.name == sc.name) {
-                bail!(
-                    "{first} and {spec} both name their scenario '{}': blessing both would write \
-                     one baseline, {}, twice and keep only the second; give each scenario its own \
-                     name (nothing was run)",
-                    sc.name,
-                    path.display()
-                );
-            }
-        }
-        work.push((spec, sc, path, stored));
-    }
-    // A blessing's baselines are staged before anything runs, as one set: none may replace a
-    // file the check reads (a scenario, its URDF and meshes, the tolerances).
-    let mut files = OutputSet::new();
-    let mut staged = Vec::new();
-    if bless {
-        for (_, sc, _, _) in &work {
-            for (path, what) in sc.inputs() {
-                files.guard(&path, what);
-            }
-        }
-        if let Some(path) = &tolerances_file {
-            files.guard(path, "the tolerances file");
-        }
-        for (_, _, path, _) in &work {
-            staged.push(files.stage(path, "--baselines")?);
-        }
-    }
-    // The scenarios run side by side (and each one's plants too), with one progress bar over
-    // every plant's samples; the tables are printed in scenario order, as a sequential run
-    // prints them.
+    specs
+        .into_iter()
+        .map(|spec| {
+            let sc = load(&spec, &[])?;
+            let path = args.baselines.join(format!("{}.json", sc.name));
+            let stored = stored_baseline(&path)?;
+            Ok(Work {
+                spec,
+                sc,
+                path,
+                stored,
+            })
+        })
+        .collect()
+}
+
+/// The reports of every scenario on every engine of this build, each sized as `run` sizes it:
+/// the scenarios side by side (and each one's plants too) on `threads` workers, with one
+/// progress bar over every plant's samples, in the order of `work`.
+fn reports(work: &[Work], threads: Option<u16>) -> Result<Vec<Result<Report>>> {
+    use rayon::prelude::*;
     let engines: Vec<_> = registry::engines().collect();
     let total: usize = work
         .iter()
-        .map(|(_, sc, _, _)| (1 + engines.len()) * (sc.samples() + 1))
+        .map(|w| (1 + engines.len()) * (w.sc.samples() + 1))
         .sum();
     let bar = progress(total, "check");
     install_interrupt();
-    let threads = match args.threads {
+    let threads = match threads {
         Some(n) => usize::from(n),
         None => default_threads()?,
     };
@@ -163,9 +148,9 @@ pub fn check(args: CheckArgs, bless: bool) -> Result<Outcome> {
         .num_threads(threads)
         .build()
         .context("starting the worker threads")?;
-    let reports: Vec<Result<Report>> = pool.install(|| {
+    let reports = pool.install(|| {
         work.par_iter()
-            .map(|(_, sc, _, _)| {
+            .map(|Work { sc, .. }| {
                 let (job, sizing) =
                     sized_job(sc, &engines, Mode::ClosedLoop, interrupted, |_, _| {
                         bar.inc(1);
@@ -181,49 +166,27 @@ pub fn check(args: CheckArgs, bless: bool) -> Result<Outcome> {
             .collect()
     });
     bar.finish_and_clear();
+    Ok(reports)
+}
+
+/// `freefloat check`: every scenario's headline figures against its stored baseline.
+pub fn check(args: CheckArgs) -> Result<Outcome> {
+    let (tolerances, _) = tolerances(&args)?;
+    let work = read_work(&args)?;
+    if let Some(w) = work.iter().find(|w| w.stored.is_none()) {
+        bail!(
+            "{}: no baseline for scenario '{}' (run `{}`)",
+            w.path.display(),
+            w.sc.name,
+            bless_hint(&w.spec, &args)
+        );
+    }
     let mut worst = baseline::Outcome::Holds;
-    let mut blessed = Vec::new();
     // Per plant this binary was built without: stored rows skipped over every baseline.
     let mut not_checked: Vec<(String, usize, &str)> = Vec::new();
-    for (i, ((spec, sc, path, stored), report)) in work.iter().zip(reports).enumerate() {
+    for (w, report) in work.iter().zip(reports(&work, args.threads)?) {
         let report = report?;
-        if bless {
-            let mut fresh = baseline::baseline_of(&report, &tolerances);
-            match stored {
-                Some(old) => {
-                    for k in baseline::keep_not_built(&mut fresh, old, &report) {
-                        say!(
-                            "{}: {}: {} stored rows kept as they were, not run:\n  {}",
-                            sc.name,
-                            k.plant,
-                            k.rows,
-                            k.why
-                        );
-                    }
-                    let rows = baseline::check(old, &report, &tolerances);
-                    let moved: Vec<_> = rows
-                        .into_iter()
-                        .filter(|r| r.baseline.to_bits() != r.now.to_bits())
-                        .collect();
-                    say!(
-                        "{}: {} figure(s) differ from the old baseline",
-                        sc.name,
-                        moved.len()
-                    );
-                    if !moved.is_empty() {
-                        say_raw!("{}", baseline::table(&moved, width()));
-                    }
-                }
-                None => say!("{}: new baseline, {} plants", sc.name, fresh.plants.len()),
-            }
-            write_new(
-                &staged[i],
-                (serde_json::to_string_pretty(&fresh)? + "\n").as_bytes(),
-            )?;
-            blessed.push(path);
-            continue;
-        }
-        let Some(stored) = stored else {
+        let Some(stored) = &w.stored else {
             continue;
         };
         let rows = baseline::check(stored, &report, &tolerances);
@@ -236,9 +199,9 @@ pub fn check(args: CheckArgs, bless: bool) -> Result<Outcome> {
         let outcome = baseline::outcome(&rows);
         say!(
             "{} ({}) against {}: {}",
-            sc.name,
-            spec,
-            path.display(),
+            w.sc.name,
+            w.spec,
+            w.path.display(),
             match outcome {
                 baseline::Outcome::Holds => "every figure holds",
                 baseline::Outcome::Regressed => "REGRESSED",
@@ -253,18 +216,89 @@ pub fn check(args: CheckArgs, bless: bool) -> Result<Outcome> {
         // Two lines, so that the reason fits 80 columns.
         say!("{plant}: {rows} stored rows not checked:\n  {why}");
     }
-    if bless {
-        if interrupted() {
-            return Err(Interrupted.into());
-        }
-        commit(files)?;
-        for path in blessed {
-            say!("wrote {}", path.display());
-        }
-    }
     Ok(match worst {
         baseline::Outcome::Holds => Outcome::Success,
         baseline::Outcome::Regressed => Outcome::Regressed,
         baseline::Outcome::Improved => Outcome::Improved,
     })
+}
+
+/// `freefloat bless`: the named scenarios' baselines rewritten from a fresh run, with what
+/// moved printed; the rows of engines this build leaves out kept as they were.
+pub fn bless(args: CheckArgs) -> Result<Outcome> {
+    if args.scenarios.is_empty() {
+        bail!("bless one scenario at a time: name it");
+    }
+    let (tolerances, tolerances_file) = tolerances(&args)?;
+    let work = read_work(&args)?;
+    for (i, w) in work.iter().enumerate() {
+        if let Some(first) = work[..i].iter().find(|o| o.sc.name == w.sc.name) {
+            bail!(
+                "{} and {} both name their scenario '{}': blessing both would write one \
+                 baseline, {}, twice and keep only the second; give each scenario its own name \
+                 (nothing was run)",
+                first.spec,
+                w.spec,
+                w.sc.name,
+                w.path.display()
+            );
+        }
+    }
+    // The baselines are staged before anything runs, as one set: none may replace a file the
+    // blessing reads (a scenario, its URDF and meshes, the tolerances).
+    let mut files = OutputSet::new();
+    for w in &work {
+        for (path, what) in w.sc.inputs() {
+            files.guard(&path, what);
+        }
+    }
+    if let Some(path) = &tolerances_file {
+        files.guard(path, "the tolerances file");
+    }
+    let staged = work
+        .iter()
+        .map(|w| files.stage(&w.path, "--baselines"))
+        .collect::<Result<Vec<_>, _>>()?;
+    for ((w, report), staged) in work.iter().zip(reports(&work, args.threads)?).zip(&staged) {
+        let report = report?;
+        let mut fresh = baseline::baseline_of(&report, &tolerances);
+        match &w.stored {
+            Some(old) => {
+                for k in baseline::keep_not_built(&mut fresh, old, &report) {
+                    say!(
+                        "{}: {}: {} stored rows kept as they were, not run:\n  {}",
+                        w.sc.name,
+                        k.plant,
+                        k.rows,
+                        k.why
+                    );
+                }
+                let moved: Vec<_> = baseline::check(old, &report, &tolerances)
+                    .into_iter()
+                    .filter(|r| r.baseline.to_bits() != r.now.to_bits())
+                    .collect();
+                say!(
+                    "{}: {} figure(s) differ from the old baseline",
+                    w.sc.name,
+                    moved.len()
+                );
+                if !moved.is_empty() {
+                    say_raw!("{}", baseline::table(&moved, width()));
+                }
+            }
+            None => say!("{}: new baseline, {} plants", w.sc.name, fresh.plants.len()),
+        }
+        write_new(
+            staged,
+            (serde_json::to_string_pretty(&fresh)? + "\n").as_bytes(),
+        )?;
+    }
+    if interrupted() {
+        return Err(Interrupted.into());
+    }
+    commit(files)?;
+    for w in &work {
+        say!("wrote {}", w.path.display());
+    }
+    Ok(Outcome::Success)
 }

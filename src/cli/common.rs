@@ -68,24 +68,46 @@ pub fn width() -> usize {
         .max(40)
 }
 
-/// `text` wrapped at spaces to lines of at most `width` characters, the continuation lines
-/// indented by `indent` spaces (a word longer than a line stays whole).
-pub fn wrap(text: &str, width: usize, indent: usize) -> String {
-    let mut out = String::new();
+/// `text`'s words (split at single spaces) in lines of at most `width` characters, each
+/// line after the first starting with `indent` spaces; a word longer than a line stays whole.
+pub fn lines_of(text: &str, width: usize, indent: usize) -> Vec<String> {
+    let mut out = Vec::new();
     let mut line = String::new();
     for word in text.split(' ') {
         if !line.is_empty() && line.chars().count() + 1 + word.chars().count() > width {
-            out.push_str(line.trim_end());
-            out.push('\n');
+            out.push(line.trim_end().to_string());
             line = " ".repeat(indent);
         } else if !line.is_empty() && !line.ends_with(' ') {
             line.push(' ');
         }
         line.push_str(word);
     }
-    out.push_str(line.trim_end());
-    out.push('\n');
+    out.push(line.trim_end().to_string());
     out
+}
+
+/// `text` wrapped at spaces to lines of at most `width` characters, the continuation lines
+/// indented by `indent` spaces (a word longer than a line stays whole), each line ended.
+pub fn wrap(text: &str, width: usize, indent: usize) -> String {
+    lines_of(text, width, indent)
+        .into_iter()
+        .map(|l| l + "\n")
+        .collect()
+}
+
+/// An error and its causes, each said once: a cause whose text an earlier one already carries
+/// (`... : No such file or directory (os error 2)`) is not repeated.
+pub fn said_once(e: &(dyn std::error::Error + 'static)) -> String {
+    let mut out: Vec<String> = Vec::new();
+    let mut cause = Some(e);
+    while let Some(c) = cause {
+        let text = c.to_string();
+        if !out.iter().any(|said| said.contains(&text)) {
+            out.push(text);
+        }
+        cause = c.source();
+    }
+    out.join(": ")
 }
 
 /// A progress bar of `n` steps on standard error (hidden when `quiet`, or when standard error
@@ -153,6 +175,37 @@ pub fn print(text: &str) -> Result<()> {
 #[derive(Debug, thiserror::Error)]
 #[error("interrupted before the outputs were complete: none were written")]
 pub struct Interrupted;
+
+/// Whether `e` is the error of a stop the user asked for (Ctrl-C, SIGTERM, SIGHUP): one of
+/// its causes is [`Interrupted`] or an interrupted run, log or commit. Any other error stays
+/// what it is, even when it came after the signal.
+pub fn is_interruption(e: &anyhow::Error) -> bool {
+    use freefloat::analysis::sizing::SizingError;
+    use freefloat::output::mcap::LogError;
+    use freefloat::run::{RunError, Stop};
+    let run = |r: &RunError| {
+        matches!(
+            r,
+            RunError::Stopped {
+                reason: Stop::Interrupted,
+                ..
+            }
+        )
+    };
+    e.chain().any(|c| {
+        c.is::<Interrupted>()
+            || c.downcast_ref::<RunError>().is_some_and(run)
+            || matches!(c.downcast_ref::<SizingError>(), Some(SizingError::Run(r)) if run(r))
+            || matches!(
+                c.downcast_ref::<LogError>(),
+                Some(LogError::Interrupted { .. })
+            )
+            || matches!(
+                c.downcast_ref::<OutputError>(),
+                Some(OutputError::Interrupted { .. })
+            )
+    })
+}
 
 /// Writes `bytes` to the file `staged` of a set, then commits the set.
 pub fn write_and_commit(set: OutputSet, staged: &std::path::Path, bytes: &[u8]) -> Result<()> {

@@ -13,8 +13,8 @@ use freefloat::scenario::MAX_SUBSTEPS;
 
 pub fn converge(args: ConvergeArgs) -> Result<Outcome> {
     let spec = args.scenario.as_deref().unwrap_or("ror");
-    let sc = load(spec, &args.set)?;
-    if args.engine.0.is_empty() {
+    let sc = load(spec, &args.overrides.set)?;
+    if args.engines.engine.0.is_empty() {
         bail!(
             "--engine none: a convergence study needs an engine plant (multibody, impulse or all)"
         );
@@ -42,10 +42,10 @@ pub fn converge(args: ConvergeArgs) -> Result<Outcome> {
     // is refused now; an interrupt (Ctrl-C, SIGTERM, SIGHUP) stops the runs and leaves nothing.
     install_interrupt();
     let mut files = output_set(&sc);
-    let path = args.out.join(format!("{}.converge.json", sc.name));
+    let path = args.out_dir.out.join(format!("{}.converge.json", sc.name));
     let staged = files.stage(&path, "--out")?;
     let mut studies = Vec::new();
-    for &plant in &args.engine.0 {
+    for &plant in &args.engines.engine.0 {
         let runs = convergence_runs_until(&sc, plant, &args.substeps, interrupted)
             .with_context(|| format!("convergence study of '{}'", sc.name))?;
         let mut study = convergence(&sc, &runs, args.target);

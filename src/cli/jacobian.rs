@@ -11,7 +11,7 @@ use freefloat::output::table::Table;
 use nalgebra::DVector;
 
 pub fn jacobian(args: JacobianArgs) -> Result<Outcome> {
-    let sc = load(&args.scenario, &args.set)?;
+    let sc = load(&args.scenario, &args.overrides.set)?;
     let sys = &sc.system;
     let mut state = sc.initial.clone();
     let mut written = sc.initial_written.clone();

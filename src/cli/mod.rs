@@ -52,22 +52,9 @@ fn exit_code(result: &anyhow::Result<Outcome>) -> u8 {
         Ok(Outcome::Success) => 0,
         Ok(Outcome::Regressed) => 3,
         Ok(Outcome::Improved) => 4,
-        Err(_) if common::interrupted() => 130,
+        Err(e) if common::is_interruption(e) => 130,
         Err(_) => 1,
     }
-}
-
-/// An error and its causes, each said once: a cause whose text its parent's message already
-/// carries (`... : No such file or directory (os error 2)`) is not repeated.
-fn said_once(e: &anyhow::Error) -> String {
-    let mut out: Vec<String> = Vec::new();
-    for cause in e.chain() {
-        let text = cause.to_string();
-        if !out.iter().any(|said| said.contains(&text)) {
-            out.push(text);
-        }
-    }
-    out.join(": ")
 }
 
 /// The command a mistyped one most likely meant: within two edits, adjacent transpositions
@@ -122,8 +109,8 @@ pub fn main() -> ExitCode {
         Command::Run(a) => run::run(a),
         Command::Converge(a) => converge::converge(a),
         Command::Inspect(a) => inspect::inspect(a),
-        Command::Check(a) => check::check(a, false),
-        Command::Bless(a) => check::check(a, true),
+        Command::Check(a) => check::check(a),
+        Command::Bless(a) => check::bless(a),
         Command::Jacobian(a) => jacobian::jacobian(a),
         Command::Sweep(a) => sweep::sweep(a),
     });
@@ -132,7 +119,11 @@ pub fn main() -> ExitCode {
         use std::io::Write as _;
         // Nothing to do if standard error is closed too; the exit code still says it.
         let mut err = std::io::stderr().lock();
-        let _ = writeln!(err, "error: {}", common::escaped(&said_once(e)));
+        let _ = writeln!(
+            err,
+            "error: {}",
+            common::escaped(&common::said_once(e.as_ref()))
+        );
         if code == 130 {
             let _ = writeln!(err, "interrupted: no output was written");
         }

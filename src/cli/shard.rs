@@ -45,7 +45,7 @@ pub fn part_header(
     base: &Scenario,
     plan: &Plan,
 ) -> Result<PartHeader> {
-    let engines = &args.engine.0;
+    let engines = &args.engines.engine.0;
     let plants = run_plants(engines);
     let names: Vec<&str> = engines.iter().map(|k| k.name).collect();
     let rows = shard.indices(plan.len()).count();
@@ -57,7 +57,7 @@ pub fn part_header(
         shards: shard.count,
         command: SweepCommand {
             scenario: args.scenario.clone().unwrap_or_default(),
-            set: args.set.clone(),
+            set: args.overrides.set.clone(),
             vary: args.vary.clone(),
             random_initial: args.random_initial,
             seed: args.seed,
@@ -66,10 +66,10 @@ pub fn part_header(
             } else {
                 names.join(",")
             },
-            replay: args.replay,
+            replay: args.job.replay,
         },
         scenario_fingerprint: scenario_fingerprint(base),
-        grid_fingerprint: grid_fingerprint(plan, &plants, mode(args.replay)),
+        grid_fingerprint: grid_fingerprint(plan, &plants, mode(args.job.replay)),
         variants: plan.len(),
         rows,
         rows_crc32: String::new(),
@@ -122,13 +122,13 @@ pub fn merge(args: &SweepArgs) -> Result<Outcome> {
     }
     let (csv_path, flag) = match &args.csv {
         Some(path) => (path.clone(), "--csv"),
-        None => (args.out.join(csv_name(&base.name)), "--out"),
+        None => (args.out_dir.out.join(csv_name(&base.name)), "--out"),
     };
     let csv_staged = files.stage(&csv_path, flag)?;
     let mut plots: Vec<(FigureId, PathBuf, PathBuf)> = Vec::new();
-    if !args.no_plots {
+    if !args.job.no_plots {
         for f in headline_figures() {
-            let path = args.out.join(plot_name(&base.name, f.id));
+            let path = args.out_dir.out.join(plot_name(&base.name, f.id));
             plots.push((f.id, files.stage(&path, "--out")?, path));
         }
     }

@@ -7,7 +7,8 @@
 
 use super::args::SweepArgs;
 use super::common::{
-    commit, default_threads, install_interrupt, interrupted, load, output_set, print, Interrupted,
+    commit, default_threads, install_interrupt, interrupted, lines_of, load, output_set, print,
+    said_once, Interrupted,
 };
 use super::Outcome;
 use anyhow::{bail, Result};
@@ -22,20 +23,6 @@ use freefloat::run::sweep::{Plan, Pool, RandomInitial, Vary};
 use freefloat::run::Mode;
 use std::fmt::Write as _;
 
-/// An error and its causes, each said once (as `main` says a command's error).
-fn chain(e: &dyn std::error::Error) -> String {
-    let mut out: Vec<String> = vec![e.to_string()];
-    let mut cause = e.source();
-    while let Some(c) = cause {
-        let text = c.to_string();
-        if !out.iter().any(|said| said.contains(&text)) {
-            out.push(text);
-        }
-        cause = c.source();
-    }
-    out.join(": ")
-}
-
 /// `text` cut to `width` characters, with `...` when cut.
 fn cut(text: &str, width: usize) -> String {
     if text.chars().count() <= width {
@@ -46,30 +33,20 @@ fn cut(text: &str, width: usize) -> String {
     }
 }
 
-/// `text` broken into lines of at most `width` characters at spaces (a longer word is cut),
-/// at most `lines` of them (the last ends in `...` when there was more).
-fn wrap(text: &str, width: usize, lines: usize) -> Vec<String> {
-    let mut out: Vec<String> = Vec::new();
-    let mut cur = String::new();
-    for word in text.split_whitespace() {
-        if !cur.is_empty() && cur.chars().count() + 1 + word.chars().count() > width {
-            out.push(std::mem::take(&mut cur));
-        }
-        if !cur.is_empty() {
-            cur.push(' ');
-        }
-        cur.push_str(word);
+/// `text` in at most `lines` lines of at most `width` characters, broken at spaces
+/// ([`lines_of`]); a longer word is cut, and the last line ends in `...` when there was more.
+fn clipped_lines(text: &str, width: usize, lines: usize) -> Vec<String> {
+    let words: Vec<&str> = text.split_whitespace().collect();
+    if words.is_empty() {
+        return Vec::new();
     }
-    if !cur.is_empty() {
-        out.push(cur);
-    }
+    let mut out = lines_of(&words.join(" "), width, 0);
     let more = out.len() > lines;
     out.truncate(lines);
     let n = out.len();
     for (i, l) in out.iter_mut().enumerate() {
-        let last_cut = more && i + 1 == n;
         *l = cut(l, width);
-        if last_cut && !l.ends_with("...") {
+        if more && i + 1 == n && !l.ends_with("...") {
             *l = cut(&format!("{l} ..."), width);
         }
     }
@@ -85,7 +62,7 @@ pub fn sweep(args: SweepArgs) -> Result<Outcome> {
         bail!("sweep: give a scenario file or preset name (or --merge PARTS...)");
     };
     let shard = args.shard.as_deref().map(Shard::parse).transpose()?;
-    let base = load(spec, &args.set)?;
+    let base = load(spec, &args.overrides.set)?;
     let varies = args
         .vary
         .iter()
@@ -95,7 +72,7 @@ pub fn sweep(args: SweepArgs) -> Result<Outcome> {
         count,
         seed: args.seed,
     });
-    let plan = Plan::new(&base, &args.set, &varies, random)?;
+    let plan = Plan::new(&base, &args.overrides.set, &varies, random)?;
     // A part's header describes the whole grid; then only the shard's variants are run.
     let part = shard
         .map(|s| super::shard::part_header(&args, s, &base, &plan))
@@ -112,13 +89,13 @@ pub fn sweep(args: SweepArgs) -> Result<Outcome> {
     };
     let pool = Pool::new(Some(threads))?;
     install_interrupt();
-    let scenarios = plan.scenarios(spec, &args.set, &pool)?;
+    let scenarios = plan.scenarios(spec, &args.overrides.set, &pool)?;
     if interrupted() {
         return Err(Interrupted.into());
     }
-    let engines = &args.engine.0;
+    let engines = &args.engines.engine.0;
     let plants = run_plants(engines);
-    let mode = if args.replay {
+    let mode = if args.job.replay {
         Mode::Replay
     } else {
         Mode::ClosedLoop
@@ -129,15 +106,15 @@ pub fn sweep(args: SweepArgs) -> Result<Outcome> {
     let mut files = output_set(&base);
     let (csv_path, flag) = match (&args.csv, shard) {
         (Some(path), _) => (path.clone(), "--csv"),
-        (None, Some(s)) => (args.out.join(part_name(&base.name, s)), "--out"),
-        (None, None) => (args.out.join(csv_name(&base.name)), "--out"),
+        (None, Some(s)) => (args.out_dir.out.join(part_name(&base.name, s)), "--out"),
+        (None, None) => (args.out_dir.out.join(csv_name(&base.name)), "--out"),
     };
     let csv_staged = files.stage(&csv_path, flag)?;
     let mut plots: Vec<(FigureId, std::path::PathBuf, std::path::PathBuf)> = Vec::new();
     // A part has no plots: the merge draws them from every part.
-    if !args.no_plots && shard.is_none() {
+    if !args.job.no_plots && shard.is_none() {
         for f in headline_figures() {
-            let path = args.out.join(plot_name(&base.name, f.id));
+            let path = args.out_dir.out.join(plot_name(&base.name, f.id));
             plots.push((f.id, files.stage(&path, "--out")?, path));
         }
     }
@@ -153,7 +130,7 @@ pub fn sweep(args: SweepArgs) -> Result<Outcome> {
     let started = std::time::Instant::now();
     let outcomes = pool.run(
         &scenarios,
-        |sc| variant_report(sc, engines, mode, interrupted).map_err(|e| chain(&e)),
+        |sc| variant_report(sc, engines, mode, interrupted).map_err(|e| said_once(&e)),
         || bar.inc(1),
         interrupted,
     );
@@ -194,7 +171,7 @@ pub fn sweep(args: SweepArgs) -> Result<Outcome> {
         "sweep of '{}' ({}), {}",
         base.name,
         base.origin.display(),
-        if args.replay {
+        if args.job.replay {
             "engines replaying the analytic joint rates"
         } else {
             "closed loop"
@@ -264,7 +241,7 @@ pub fn sweep(args: SweepArgs) -> Result<Outcome> {
     for (i, e) in failed.iter().take(SHOWN) {
         let v = &plan.variants[*i];
         let text = format!("variant {} ({}): {e}", v.index, v.overrides.join(" "));
-        for (k, line) in wrap(&text, 66, 4).iter().enumerate() {
+        for (k, line) in clipped_lines(&text, 66, 4).iter().enumerate() {
             row(&mut s, if k == 0 { "failed" } else { "" }, line)?;
         }
     }

@@ -31,6 +31,7 @@ pub static ANALYTIC: PlantKind = PlantKind {
     role: Role::Reference,
     build: |sys, initial, s| Ok(Box::new(AnalyticPlant::new(sys, initial, &s.analytic))),
     settings: |s| serde_json::json!({ "substeps": s.analytic.substeps }),
+    substeps: |s| s.analytic.substeps,
     set_substeps: |s, n| s.analytic.substeps = n,
     sizing: Sizing::Fixed {
         why: "the reference: its substeps are its own setting",

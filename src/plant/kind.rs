@@ -47,6 +47,9 @@ pub struct PlantKind {
     /// says which of its settings matter for the drive it runs (a JSON value, so the report
     /// needs no type of any plant).
     pub settings: fn(&PlantSettings) -> serde_json::Value,
+    /// The substeps per sample this plant runs with under `settings` (the count given, or the
+    /// count `"auto"` starts from before it is sized).
+    pub substeps: fn(&PlantSettings) -> usize,
     /// Sets the substeps per sample this plant runs with, exactly (no `"auto"` after it): the
     /// convergence study's ladder, a pilot's level, `--substeps`.
     pub set_substeps: fn(&mut PlantSettings, usize),

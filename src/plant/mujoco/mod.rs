@@ -43,6 +43,7 @@ pub static MUJOCO: PlantKind = PlantKind {
             }),
         }
     },
+    substeps: |s| s.mujoco.substeps,
     set_substeps: |s, n| {
         s.mujoco.substeps = n;
         s.mujoco.auto_substeps = false;

@@ -31,6 +31,7 @@ pub static IMPULSE: PlantKind = PlantKind {
             "motor_gain": e.motor_gain,
         })
     },
+    substeps: |s| s.engine.substeps,
     set_substeps: |s, n| {
         s.engine.substeps = n;
         s.engine.auto_substeps = false;

@@ -63,6 +63,7 @@ pub static MULTIBODY: PlantKind = PlantKind {
             }),
         }
     },
+    substeps: |s| s.engine.substeps,
     set_substeps: |s, n| {
         s.engine.substeps = n;
         s.engine.auto_substeps = false;
