@@ -89,7 +89,7 @@ pub fn sweep(args: SweepArgs) -> Result<Outcome> {
     };
     let pool = Pool::new(Some(threads))?;
     install_interrupt();
-    let scenarios = plan.scenarios(spec, &args.overrides.set, &pool)?;
+    let scenarios = plan.scenarios(&base, &pool)?;
     if interrupted() {
         return Err(Interrupted.into());
     }
@@ -240,7 +240,7 @@ pub fn sweep(args: SweepArgs) -> Result<Outcome> {
     const SHOWN: usize = 5;
     for (i, e) in failed.iter().take(SHOWN) {
         let v = &plan.variants[*i];
-        let text = format!("variant {} ({}): {e}", v.index, v.overrides.join(" "));
+        let text = format!("variant {} ({}): {e}", v.index, v.assignments());
         for (k, line) in clipped_lines(&text, 66, 4).iter().enumerate() {
             row(&mut s, if k == 0 { "failed" } else { "" }, line)?;
         }

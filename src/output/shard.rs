@@ -152,7 +152,7 @@ pub fn scenario_fingerprint(sc: &Scenario) -> String {
 pub fn grid_fingerprint(plan: &Plan, plants: &[&PlantKind], mode: Mode) -> String {
     let mut text = csv_header(plan, plants);
     for v in &plan.variants {
-        text.push_str(&v.overrides.join(" "));
+        text.push_str(&v.assignments());
         text.push('\n');
     }
     text.push_str(mode.name());

@@ -1,5 +1,5 @@
-//! Parameter sweeps: a grid of variants of one scenario, each a set of `--set` overrides, all
-//! checked before anything runs, then run in parallel.
+//! Parameter sweeps: a grid of variants of one scenario, each a list of typed overrides of the
+//! scenario as loaded ([`Override`]), all checked before anything runs, then run in parallel.
 //!
 //! * A [`Vary`] (`FIELD=START:STOP:COUNT`) is a linear range of COUNT values from START to STOP
 //!   (both included; COUNT = 1 is START alone). Values are rounded to 15 significant digits, so
@@ -14,13 +14,15 @@
 //!   scenario's own, from a seeded SplitMix64: the same seed gives the same configurations on
 //!   every machine. Configuration `j` is the same at every grid point (common random numbers),
 //!   so its curve against the first field shows the field's effect alone.
-//! * [`Plan::scenarios`] builds every variant's scenario with [`crate::scenario::load`], as
-//!   `freefloat run --set` would, before anything runs; the first that fails is reported with
-//!   its overrides. [`Pool::run`] then runs them on a rayon pool, each thread taking the next
+//! * [`Plan::scenarios`] builds every variant's scenario with [`Scenario::with_overrides`]:
+//!   exactly the scenario `freefloat run --set` would load, from the texts the base scenario
+//!   was read from (no file is read again per variant), before anything runs; the first that
+//!   fails is reported with its overrides. [`Pool::run`] then runs them on a rayon pool, each thread taking the next
 //!   variant, most expensive first, and returns the results in grid order whatever the
 //!   threads' timing.
 
-use crate::scenario::{self, CoordinateField, NumberKind, Scenario, ScenarioError};
+use crate::model::JointKind;
+use crate::scenario::{self, CoordinateField, NumberKind, Override, Scenario, ScenarioError};
 use rayon::prelude::*;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
@@ -215,7 +217,15 @@ pub struct Variant {
     /// Which random initial configuration (none without `--random-initial`).
     pub initial: Option<usize>,
     /// Its overrides, applied after the base `--set`s.
-    pub overrides: Vec<String>,
+    pub overrides: Vec<Override>,
+}
+
+impl Variant {
+    /// Its overrides as `--set` writes them, separated by spaces.
+    pub fn assignments(&self) -> String {
+        let all: Vec<&str> = self.overrides.iter().map(Override::assignment).collect();
+        all.join(" ")
+    }
 }
 
 /// A sweep's grid, checked: every field is a number field of the scenario, every range fits
@@ -392,9 +402,9 @@ impl Plan {
                     coordinate_fields
                         .iter()
                         .map(|c| {
-                            let spread = match c.kind.user_unit() {
-                                "deg" => SPREAD_DEG,
-                                _ => SPREAD_M,
+                            let spread = match c.kind {
+                                JointKind::Revolute => SPREAD_DEG,
+                                JointKind::Prismatic => SPREAD_M,
                             };
                             c.written + spread * (2.0 * rng.uniform() - 1.0)
                         })
@@ -407,6 +417,12 @@ impl Plan {
                 configurations,
             }
         });
+        let number = |path: &str, x: f64, whole: bool, text: String| {
+            Override::number(path, x, whole, &text).map_err(|e| SweepError::Field {
+                field: path.to_string(),
+                rule: e.to_string(),
+            })
+        };
         let variants = (0..n)
             .map(|index| {
                 let mut rest = index;
@@ -416,22 +432,25 @@ impl Plan {
                     let i = rest % a.values.len();
                     rest /= a.values.len();
                     point.push(i);
-                    overrides.push(format!("{}={}", a.field, a.format(a.values[i])));
+                    let x = a.values[i];
+                    let whole = a.kind == NumberKind::Integer;
+                    overrides.push(number(&a.field, x, whole, a.format(x))?);
                 }
-                let initial = initials.as_ref().map(|init| {
-                    for (c, x) in init.fields.iter().zip(&init.configurations[rest]) {
-                        overrides.push(format!("{}={x:?}", c.path));
+                let mut initial = None;
+                if let Some(init) = &initials {
+                    for (c, &x) in init.fields.iter().zip(&init.configurations[rest]) {
+                        overrides.push(number(&c.path, x, false, format!("{x:?}"))?);
                     }
-                    rest
-                });
-                Variant {
+                    initial = Some(rest);
+                }
+                Ok(Variant {
                     index,
                     point,
                     initial,
                     overrides,
-                }
+                })
             })
-            .collect();
+            .collect::<Result<_, SweepError>>()?;
         Ok(Plan {
             axes,
             initials,
@@ -481,23 +500,15 @@ impl Plan {
         self.axes[a].values[v.point[a]]
     }
 
-    /// Every variant's scenario, loaded from `spec` with `base_set` and then the variant's own
-    /// overrides, exactly as `freefloat run SPEC --set ...` loads it; in grid order. The first
-    /// variant that does not load is the error.
-    pub fn scenarios(
-        &self,
-        spec: &str,
-        base_set: &[String],
-        pool: &Pool,
-    ) -> Result<Vec<Scenario>, SweepError> {
+    /// Every variant's scenario: `base` (the scenario as loaded with the base `--set`s) with
+    /// the variant's own overrides ([`Scenario::with_overrides`]), exactly as
+    /// `freefloat run SPEC --set ...` loads it; in grid order. The first variant that does not
+    /// load is the error.
+    pub fn scenarios(&self, base: &Scenario, pool: &Pool) -> Result<Vec<Scenario>, SweepError> {
         let loaded: Vec<Result<Scenario, ScenarioError>> = pool.0.install(|| {
             self.variants
                 .par_iter()
-                .map(|v| {
-                    let mut set = base_set.to_vec();
-                    set.extend(v.overrides.iter().cloned());
-                    scenario::load(spec, &set)
-                })
+                .map(|v| base.with_overrides(&v.overrides))
                 .collect()
         });
         let failed = loaded.iter().filter(|r| r.is_err()).count();
@@ -508,7 +519,7 @@ impl Plan {
                 Err(source) => {
                     return Err(SweepError::Variant {
                         index: v.index,
-                        overrides: v.overrides.join(" "),
+                        overrides: v.assignments(),
                         source: Box::new(source),
                         more: failed - 1,
                     })

@@ -77,6 +77,7 @@ fn import_robot(
     r: usize,
     robot: &RawRobot,
     origin: &Path,
+    urdfs: &mut UrdfTexts,
     warnings: &mut Vec<String>,
 ) -> Result<Option<UrdfRobot>, FieldError> {
     let Some(spec) = &robot.urdf else {
@@ -126,8 +127,18 @@ fn import_robot(
     let rpy = robot.rpy_deg.unwrap_or([0.0; 3]);
     length(&position, &format!("robot[{r}].position"))?;
     finite(&rpy, &format!("robot[{r}].rpy_deg"))?;
-    let text = super::read::read_text_capped(&file, super::read::URDF_MAX_BYTES, "URDF")
-        .map_err(|e| FieldError::in_urdf(&field, &file, "file", format!("cannot be read: {e}")))?;
+    let text = match urdfs.get(&file) {
+        Some(text) => text.clone(),
+        None => {
+            let text = super::read::read_text_capped(&file, super::read::URDF_MAX_BYTES, "URDF")
+                .map_err(|e| {
+                    FieldError::in_urdf(&field, &file, "file", format!("cannot be read: {e}"))
+                })?;
+            let text: std::sync::Arc<str> = text.into();
+            urdfs.insert(file.clone(), text.clone());
+            text
+        }
+    };
     let opts = ImportOptions {
         robot_name: robot.name.clone(),
         grasp_link,
@@ -517,10 +528,15 @@ pub(crate) fn check_coordinate(q: f64, written: f64, unit: &str) -> Result<(), S
 }
 
 /// Builds the validated scenario from the raw file.
+/// The texts of the URDF files a scenario read, by the path it named them by: read once, so
+/// that a sweep's variants of one scenario build from the same text without reading it again.
+pub type UrdfTexts = std::collections::BTreeMap<PathBuf, std::sync::Arc<str>>;
+
 pub(crate) fn build(
     raw: RawScenario,
     source: String,
     origin: &Path,
+    urdfs: &mut UrdfTexts,
 ) -> Result<Scenario, FieldError> {
     check_name(&raw.name)?;
     if raw.robots.is_empty() {
@@ -545,7 +561,7 @@ pub(crate) fn build(
     // URDF robots, read and imported once; `None` for robots written link by link.
     let mut imports = Vec::with_capacity(raw.robots.len());
     for (r, robot) in raw.robots.iter().enumerate() {
-        imports.push(import_robot(r, robot, origin, &mut warnings)?);
+        imports.push(import_robot(r, robot, origin, urdfs, &mut warnings)?);
     }
     // Each URDF robot's file, as the file system names it (links resolved), for the check
     // that no robot grasps the object twice.
@@ -844,6 +860,7 @@ pub(crate) fn build(
             .map(|r| r.limits.unwrap_or_default())
             .collect(),
         warnings,
+        recipe: Default::default(),
     })
 }
 

@@ -14,12 +14,13 @@ mod presets;
 pub mod read;
 pub mod urdf;
 
+pub use build::UrdfTexts;
 pub use build::{
     rpy_deg, AGREEMENT_TARGET, MAX_BODIES, MAX_JOINTS, MAX_SAMPLES, MAX_SUBSTEPS, MAX_VISUALS,
 };
 pub use error::ScenarioError;
 pub use fields::{canonical_path, CoordinateField, NumberField, NumberKind};
-pub use overrides::apply_override;
+pub use overrides::{apply_override, Override};
 pub use presets::{preset, PRESETS, ROR_TOML, RO_TOML};
 
 use crate::control::ControlConfig;
@@ -29,6 +30,7 @@ use crate::state::State;
 use format::RawScenario;
 use serde::Deserialize;
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
 
 /// What a robot's joint limits do in a run (`[[robot]] limits = ...`).
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Deserialize, serde::Serialize)]
@@ -85,6 +87,18 @@ pub struct Scenario {
     /// body, a URDF `<mimic>` ignored, a mesh that cannot be drawn. The command line prints
     /// them to standard error.
     pub warnings: Vec<String>,
+    /// How it was made, for [`Scenario::with_overrides`].
+    pub(crate) recipe: Arc<Recipe>,
+}
+
+/// How a scenario was made: the text it was read from, the overrides applied to it, in order,
+/// and the URDF files' texts as read. A variant ([`Scenario::with_overrides`]) is made the same
+/// way with more overrides, from the same texts.
+#[derive(Debug, Clone, Default)]
+pub(crate) struct Recipe {
+    text: String,
+    overrides: Vec<Override>,
+    urdfs: UrdfTexts,
 }
 
 impl Scenario {
@@ -107,6 +121,32 @@ impl Scenario {
         origin: &Path,
         overrides: &[String],
     ) -> Result<Self, ScenarioError> {
+        let overrides = overrides
+            .iter()
+            .map(|o| Override::parse(o))
+            .collect::<Result<Vec<_>, _>>()?;
+        Self::made(text, origin, overrides, UrdfTexts::new())
+    }
+
+    /// This scenario with `more` overrides applied after its own: exactly the scenario that
+    /// loading it again with all of them gives (`freefloat run SPEC --set ... --set ...`), made
+    /// from the texts it was read from, which are not read again (a sweep's variants).
+    pub fn with_overrides(&self, more: &[Override]) -> Result<Scenario, ScenarioError> {
+        let r = &self.recipe;
+        let overrides = r.overrides.iter().chain(more).cloned().collect();
+        let mut sc = Self::made(&r.text, &self.origin, overrides, r.urdfs.clone())?;
+        sc.files.clone_from(&self.files);
+        Ok(sc)
+    }
+
+    /// [`Scenario::from_toml`] with parsed overrides, URDF files read into (or taken from)
+    /// `urdfs`.
+    fn made(
+        text: &str,
+        origin: &Path,
+        overrides: Vec<Override>,
+        mut urdfs: UrdfTexts,
+    ) -> Result<Self, ScenarioError> {
         let parse_err = |message: String| ScenarioError::Parse {
             file: origin.to_path_buf(),
             message,
@@ -118,15 +158,15 @@ impl Scenario {
             // The scenario with every default written out, so that any field can be set.
             let mut table =
                 toml::Table::try_from(&raw).map_err(|e| parse_err(format!("re-reading: {e}")))?;
-            for o in overrides {
-                apply_override(&mut table, o)?;
+            for o in &overrides {
+                o.apply(&mut table)?;
             }
             let source = toml::to_string(&table).map_err(|e| parse_err(e.to_string()))?;
             let raw = RawScenario::deserialize(toml::Value::Table(table))
                 .map_err(|e| parse_err(format!("after --set overrides: {e}")))?;
             (raw, source)
         };
-        build::build(raw, source, origin).map_err(|e| match e.urdf {
+        let mut sc = build::build(raw, source, origin, &mut urdfs).map_err(|e| match e.urdf {
             Some((urdf, element)) => ScenarioError::Urdf {
                 scenario: origin.to_path_buf(),
                 field: e.field,
@@ -139,7 +179,13 @@ impl Scenario {
                 field: e.field,
                 rule: e.rule,
             },
-        })
+        })?;
+        sc.recipe = Arc::new(Recipe {
+            text: text.to_string(),
+            overrides,
+            urdfs,
+        });
+        Ok(sc)
     }
 
     /// Number of samples of the whole run (quintic plus hold).

@@ -114,22 +114,97 @@ fn urdf_link_path(table: &toml::Table, segments: &[String]) -> Result<(), String
     ))
 }
 
-/// Applies `FIELD=VALUE` to a scenario's TOML table. `FIELD` is a dotted path whose segments
-/// may index arrays (`robot[0].link[1].mass` or `robot.0.link.1.mass`); `VALUE` is a TOML value
-/// on one line, or a bare word read as a string. A field that is absent (an optional one) is
-/// added; a present one keeps its kind.
+/// One `FIELD=VALUE`, parsed: the field's path segments and the TOML value to put there. Made
+/// once (at the command line, or by a sweep for each of its variants) and applied to the
+/// scenario's table with every default written out.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Override {
+    /// The assignment as written (`robot[0].link[1].mass=90`): what errors and tables show.
+    assignment: String,
+    /// The field path as written.
+    path: String,
+    segments: Vec<String>,
+    value: toml::Value,
+}
+
+impl Override {
+    /// Parses `FIELD=VALUE`. `FIELD` is a dotted path whose segments may index arrays
+    /// (`robot[0].link[1].mass` or `robot.0.link.1.mass`); `VALUE` is a TOML value on one
+    /// line, or a bare word read as a string.
+    pub fn parse(assignment: &str) -> Result<Override, ScenarioError> {
+        let err = |message: String| ScenarioError::Override {
+            assignment: assignment.to_string(),
+            message,
+        };
+        let (path, value) = assignment
+            .split_once('=')
+            .ok_or_else(|| err("expected FIELD=VALUE".into()))?;
+        let path = path.trim();
+        Ok(Override {
+            assignment: assignment.to_string(),
+            path: path.to_string(),
+            value: parse_value(value).map_err(err)?,
+            segments: segments(path).map_err(err)?,
+        })
+    }
+
+    /// A number put in the field at `path` (a path [`segments`] accepts): a whole number as a
+    /// TOML integer, anything else as a float; written as `text` (what the assignment shows).
+    pub fn number(path: &str, x: f64, whole: bool, text: &str) -> Result<Override, ScenarioError> {
+        let assignment = format!("{path}={text}");
+        let segments = segments(path).map_err(|message| ScenarioError::Override {
+            assignment: assignment.clone(),
+            message,
+        })?;
+        Ok(Override {
+            assignment,
+            path: path.to_string(),
+            segments,
+            value: if whole {
+                toml::Value::Integer(x as i64)
+            } else {
+                toml::Value::Float(x)
+            },
+        })
+    }
+
+    /// The assignment as written.
+    pub fn assignment(&self) -> &str {
+        &self.assignment
+    }
+
+    /// Applies it to a scenario's TOML table: a field that is absent (an optional one) is
+    /// added; a present one keeps its kind.
+    pub fn apply(&self, table: &mut toml::Table) -> Result<(), ScenarioError> {
+        let err = |message: String| ScenarioError::Override {
+            assignment: self.assignment.clone(),
+            message,
+        };
+        let (path, segments, value) = (self.path.as_str(), &self.segments, self.value.clone());
+        put(table, path, segments, value).map_err(err)
+    }
+}
+
+impl std::fmt::Display for Override {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.assignment)
+    }
+}
+
+/// Applies `FIELD=VALUE` to a scenario's TOML table ([`Override::parse`], then
+/// [`Override::apply`]).
 pub fn apply_override(table: &mut toml::Table, assignment: &str) -> Result<(), ScenarioError> {
-    let err = |message: String| ScenarioError::Override {
-        assignment: assignment.to_string(),
-        message,
-    };
-    let (path, value) = assignment
-        .split_once('=')
-        .ok_or_else(|| err("expected FIELD=VALUE".into()))?;
-    let path = path.trim();
-    let value = parse_value(value).map_err(err)?;
-    let segments = segments(path).map_err(err)?;
-    urdf_link_path(table, &segments).map_err(err)?;
+    Override::parse(assignment)?.apply(table)
+}
+
+/// Puts `value` at `segments` (the path `path`) in `table`.
+fn put(
+    table: &mut toml::Table,
+    path: &str,
+    segments: &[String],
+    value: toml::Value,
+) -> Result<(), String> {
+    urdf_link_path(table, segments)?;
     let last = segments.len() - 1;
     let mut cur: &mut toml::Value = match table.get_mut(&segments[0]) {
         Some(v) => v,
@@ -142,14 +217,14 @@ pub fn apply_override(table: &mut toml::Table, assignment: &str) -> Result<(), S
             .or_insert_with(|| toml::Value::Table(toml::Table::new())),
     };
     if last == 0 {
-        return assign(cur, value, path).map_err(err);
+        return assign(cur, value, path);
     }
     for (i, seg) in segments.iter().enumerate().skip(1) {
         let next: &mut toml::Value = match cur {
             toml::Value::Table(t) => {
                 if i == last {
                     return match t.get_mut(seg) {
-                        Some(slot) => assign(slot, value, path).map_err(err),
+                        Some(slot) => assign(slot, value, path),
                         None => {
                             t.insert(seg.clone(), value);
                             Ok(())
@@ -157,11 +232,11 @@ pub fn apply_override(table: &mut toml::Table, assignment: &str) -> Result<(), S
                     };
                 }
                 if !t.contains_key(seg) && segments[i + 1].parse::<usize>().is_ok() {
-                    return Err(err(format!(
+                    return Err(format!(
                         "'{seg}' is not in the scenario, and '{}' would index it as an array: \
                          only an array that is there can be indexed",
                         segments[i + 1]
-                    )));
+                    ));
                 }
                 t.entry(seg.clone())
                     .or_insert_with(|| toml::Value::Table(toml::Table::new()))
@@ -169,21 +244,17 @@ pub fn apply_override(table: &mut toml::Table, assignment: &str) -> Result<(), S
             toml::Value::Array(a) => {
                 let idx: usize = seg
                     .parse()
-                    .map_err(|_| err(format!("'{seg}' indexes an array: it must be a number")))?;
+                    .map_err(|_| format!("'{seg}' indexes an array: it must be a number"))?;
                 let len = a.len();
                 let slot = a
                     .get_mut(idx)
-                    .ok_or_else(|| err(format!("index {idx} out of range (array has {len})")))?;
+                    .ok_or_else(|| format!("index {idx} out of range (array has {len})"))?;
                 if i == last {
-                    return assign(slot, value, path).map_err(err);
+                    return assign(slot, value, path);
                 }
                 slot
             }
-            _ => {
-                return Err(err(format!(
-                    "'{seg}' is inside a value that is not a table"
-                )))
-            }
+            _ => return Err(format!("'{seg}' is inside a value that is not a table")),
         };
         cur = next;
     }

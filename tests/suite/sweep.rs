@@ -55,6 +55,14 @@ fn base(set: &[&str]) -> scenario::Scenario {
     scenario::load("ro", &all).expect("the short course loads")
 }
 
+/// A variant's overrides as `--set` writes them.
+fn assignments(v: &freefloat::run::sweep::Variant) -> Vec<String> {
+    v.overrides
+        .iter()
+        .map(|o| o.assignment().to_string())
+        .collect()
+}
+
 fn plan(varies: &[&str], random: Option<RandomInitial>) -> Plan {
     let sc = base(&[]);
     let varies: Vec<Vary> = varies.iter().map(|v| Vary::parse(v).unwrap()).collect();
@@ -90,7 +98,7 @@ fn the_grid_is_what_the_ranges_say() {
         assert_eq!(v.point, [k % 16, (k / 16) % 3, 0], "first varied fastest");
     }
     assert_eq!(
-        p.variants[17].overrides,
+        assignments(&p.variants[17]),
         [
             "engine.substeps=10",
             "controller.gain[0]=-0.3",
@@ -147,7 +155,7 @@ fn the_grid_is_what_the_ranges_say() {
             .map(|(f, x)| format!("{}={x:?}", f.path))
             .collect();
         assert_eq!(
-            v.overrides[1..],
+            assignments(v)[1..],
             expected[..],
             "configuration {j} the same at every grid point"
         );
@@ -498,7 +506,7 @@ fn urdf_robots_draw_their_initial_joints_by_name() {
         "left at zero"
     );
     for v in &p.variants {
-        let varied = scenario::load(path, &v.overrides).expect("a drawn configuration loads");
+        let varied = scenario::load(path, &assignments(v)).expect("a drawn configuration loads");
         let drawn = &init.configurations[v.initial.unwrap()];
         for (i, (x, f)) in drawn.iter().zip(&init.fields).enumerate() {
             // The scenario converts degrees to radians once; the same conversion here gives
@@ -513,4 +521,73 @@ fn urdf_robots_draw_their_initial_joints_by_name() {
             );
         }
     }
+}
+
+/// Issue 22, item 3: a variant was a list of `--set` strings parsed again per variant, and the
+/// scenario and its URDF files were read again for each. Now a variant is a typed override of
+/// the scenario as loaded (`Scenario::with_overrides`), which reads no file: every variant of a
+/// URDF scenario (base `--set`s, a varied URDF link mass, random initial joints) is exactly the
+/// scenario `freefloat run --set ...` loads (model, initial state, controller, plants, the
+/// echoed text, compared through their full-precision Debug forms, so to the bit), and the
+/// variants still build, the same, after the URDF files are gone.
+#[test]
+fn variants_are_the_scenarios_run_loads_and_read_no_file_again() {
+    let dir = support::scratch("sweep", "typed");
+    let robots = dir.join("robots");
+    let scenarios = dir.join("scenarios");
+    std::fs::create_dir_all(&robots).unwrap();
+    std::fs::create_dir_all(&scenarios).unwrap();
+    for f in ["arm7.urdf", "arm6.urdf"] {
+        std::fs::copy(Path::new("validation/robots").join(f), robots.join(f)).unwrap();
+    }
+    let path = scenarios.join("urdf_ror.toml");
+    std::fs::copy("validation/scenarios/urdf_ror.toml", &path).unwrap();
+    let path = path.to_str().unwrap();
+    let set = vec!["task.duration=0.5".to_string(), "task.hold=0.0".to_string()];
+    let sc = scenario::load(path, &set).expect("the copy loads");
+    let link = sc.system.bodies[sc.system.joints[2].child].name.clone();
+    let link = link.rsplit('/').next().unwrap().to_string();
+    let varies = [Vary::parse(&format!("robot[0].links.{link}.mass=2:4:3")).unwrap()];
+    let p = Plan::new(
+        &sc,
+        &set,
+        &varies,
+        Some(RandomInitial { count: 2, seed: 7 }),
+    )
+    .unwrap();
+    assert_eq!(p.len(), 6);
+    let whole = |s: &scenario::Scenario| {
+        format!(
+            "{:?}\n{:?}\n{:?}\n{:?}\n{:?}\n{:?} {:?} {}\n{:?}",
+            s.system,
+            s.initial,
+            s.initial_written,
+            s.control,
+            s.plants,
+            s.agreement_target,
+            s.samples,
+            s.source,
+            s.files
+        )
+    };
+    let pool = freefloat::run::sweep::Pool::new(Some(1)).unwrap();
+    let built = p.scenarios(&sc, &pool).expect("every variant builds");
+    for (v, variant) in p.variants.iter().zip(&built) {
+        let mut all = set.clone();
+        all.extend(assignments(v));
+        let loaded = scenario::load(path, &all).expect("the variant loads with --set");
+        assert_eq!(whole(variant), whole(&loaded), "variant {}", v.index);
+    }
+    // The varied mass reached the model: the totals step by the range's 1 kg (to the round-off
+    // of a sum of a few hundred kg, 1e-12 kg).
+    let masses: Vec<f64> = built[..3].iter().map(|s| s.system.total_mass()).collect();
+    for w in masses.windows(2) {
+        assert!((w[1] - w[0] - 1.0).abs() < 1e-12, "{masses:?}");
+    }
+    std::fs::remove_dir_all(&robots).unwrap();
+    let again = p.scenarios(&sc, &pool).expect("no URDF file is read again");
+    for (a, b) in built.iter().zip(&again) {
+        assert_eq!(whole(a), whole(b));
+    }
+    std::fs::remove_dir_all(&dir).ok();
 }
