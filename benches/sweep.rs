@@ -64,7 +64,7 @@ fn bench_sweep(c: &mut Criterion) {
     g.sample_size(10);
     for threads in [1usize, 2] {
         let pool = Pool::new(Some(threads)).expect("pool");
-        let scenarios = plan.scenarios("ro", &set, &pool).expect("variants load");
+        let scenarios = plan.scenarios(&base, &pool).expect("variants load");
         let sweep = || {
             pool.run(
                 &scenarios,

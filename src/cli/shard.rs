@@ -8,7 +8,7 @@ use super::common::{
     commit, install_interrupt, interrupted, load, output_set, print, Interrupted, REVISION,
 };
 use super::Outcome;
-use anyhow::{anyhow, bail, Context, Result};
+use anyhow::{anyhow, Context, Result};
 use freefloat::analysis::FigureId;
 use freefloat::output::files::write_new;
 use freefloat::output::shard::{
@@ -157,21 +157,7 @@ pub fn merge(args: &SweepArgs) -> Result<Outcome> {
         &format!("{} run, {} failed", plan.len() - failed.len(), failed.len()),
     )?;
     row(&mut s, "csv", &csv_path.display().to_string())?;
-    for (i, (_, _, path)) in plots.iter().enumerate() {
-        row(
-            &mut s,
-            if i == 0 { "plots" } else { "" },
-            &path.display().to_string(),
-        )?;
-    }
+    super::sweep::plot_rows(&mut s, &plots)?;
     print(&s)?;
-    if !failed.is_empty() {
-        bail!(
-            "{} of {} variants failed; their errors are in the status column of {}",
-            failed.len(),
-            plan.len(),
-            csv_path.display()
-        );
-    }
-    Ok(Outcome::Success)
+    super::sweep::failed_variants(failed.len(), plan.len(), &csv_path)
 }

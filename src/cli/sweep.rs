@@ -233,10 +233,7 @@ pub fn sweep(args: SweepArgs) -> Result<Outcome> {
     row(&mut s, "wall time", &format!("{wall:.2} s"))?;
     row(&mut s, "threads", &pool.threads().to_string())?;
     row(&mut s, "csv", &csv_path.display().to_string())?;
-    for (i, (_, _, path)) in plots.iter().enumerate() {
-        let key = if i == 0 { "plots" } else { "" };
-        row(&mut s, key, &path.display().to_string())?;
-    }
+    plot_rows(&mut s, &plots)?;
     const SHOWN: usize = 5;
     for (i, e) in failed.iter().take(SHOWN) {
         let v = &plan.variants[*i];
@@ -256,12 +253,32 @@ pub fn sweep(args: SweepArgs) -> Result<Outcome> {
         )?;
     }
     print(&s)?;
-    if !failed.is_empty() {
+    failed_variants(failed.len(), outcomes.len(), &csv_path)
+}
+
+/// The rows of a sweep's summary that name its plots.
+pub(super) fn plot_rows(
+    s: &mut String,
+    plots: &[(FigureId, std::path::PathBuf, std::path::PathBuf)],
+) -> std::fmt::Result {
+    for (i, (_, _, path)) in plots.iter().enumerate() {
+        let key = if i == 0 { "plots" } else { "" };
+        writeln!(s, "  {key:<12}{}", path.display())?;
+    }
+    Ok(())
+}
+
+/// How a sweep (or a merge) of `total` variants ends once its summary is printed: an error
+/// when `failed` of them failed (their errors are in the CSV at `csv`), else success.
+pub(super) fn failed_variants(
+    failed: usize,
+    total: usize,
+    csv: &std::path::Path,
+) -> Result<Outcome> {
+    if failed > 0 {
         bail!(
-            "{} of {} variants failed; their errors are in the status column of {}",
-            failed.len(),
-            outcomes.len(),
-            csv_path.display()
+            "{failed} of {total} variants failed; their errors are in the status column of {}",
+            csv.display()
         );
     }
     Ok(Outcome::Success)

@@ -23,7 +23,7 @@ pub use course::{
 pub use pinv::{pseudo_inverse, Pinv, PinvError};
 pub use task::TaskSpace;
 
-use crate::algorithms::gjm::{gjm_into, GjmWorkspace};
+use crate::algorithms::gjm::{gjm_into, GjmWorkspace, InterestPoint};
 use crate::algorithms::kinematics::{forward_kinematics, rotation_jacobian, Kinematics};
 use crate::algorithms::NumericError;
 use crate::model::System;
@@ -194,14 +194,8 @@ impl Controller {
     /// `J*` (6 x n) of the task frame this controller steers, at `state`: the matrix each
     /// robot's law pseudo-inverts when its view is `state` itself.
     pub fn jacobian_at(&mut self, state: &State) -> Result<Matrix6xX<f64>, NumericError> {
-        forward_kinematics(&self.sys, state, &mut self.view_kin);
-        gjm_into(
-            &self.sys,
-            &self.view_kin,
-            &self.cfg.task,
-            &mut self.ws,
-            &mut self.j_view,
-        )?;
+        let view = (&mut self.view_kin, &mut self.ws, &mut self.j_view);
+        jacobian_of(&self.sys, state, &self.cfg.task, view)?;
         Ok(self.j_view.clone())
     }
 
@@ -282,15 +276,8 @@ impl Controller {
                 &self.j_now
             } else {
                 self.set_view(r, d, state);
-                forward_kinematics(&self.sys, &self.view, &mut self.view_kin);
-                gjm_into(
-                    &self.sys,
-                    &self.view_kin,
-                    &self.cfg.task,
-                    &mut self.ws,
-                    &mut self.j_view,
-                )
-                .map_err(numeric)?;
+                let view = (&mut self.view_kin, &mut self.ws, &mut self.j_view);
+                jacobian_of(&self.sys, &self.view, &self.cfg.task, view).map_err(numeric)?;
                 &self.j_view
             };
             for (i, &row) in rows.iter().enumerate() {
@@ -403,4 +390,16 @@ impl Controller {
             }
         }
     }
+}
+
+/// `J*` (Eq. 5 / 7) of `task` at `state`, into the last of `(kin, ws, out)`: the kinematics of
+/// `state` in `kin`, the GJM's workspace `ws`.
+fn jacobian_of(
+    sys: &System,
+    state: &State,
+    task: &InterestPoint,
+    (kin, ws, out): (&mut Kinematics, &mut GjmWorkspace, &mut Matrix6xX<f64>),
+) -> Result<(), NumericError> {
+    forward_kinematics(sys, state, kin);
+    gjm_into(sys, kin, task, ws, out)
 }

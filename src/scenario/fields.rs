@@ -5,7 +5,7 @@
 //! `--set` would put it.
 
 use super::format::RawScenario;
-use super::overrides::{apply_override, kind, segments};
+use super::overrides::{kind, segments, Override};
 use super::Scenario;
 use crate::model::JointKind;
 use serde::Deserialize;
@@ -117,20 +117,22 @@ impl Scenario {
             // A count that is "auto" until a number is put there (`engine.substeps`).
             Some(toml::Value::String(s)) if s == "auto" => field(NumberKind::Integer, None),
             Some(v) => Err(format!("holds {}, not a number", kind(v))),
-            // An optional field left out, or no field at all: the format says which, and what
-            // it takes, when a number is put there.
+            // An optional field left out, or no field at all: the format itself says which,
+            // and what it takes, when a typed number (a float, then an integer) is put there;
+            // a list of the optional fields kept beside the format would drift from it.
             None => {
-                let probe = |value: &str| -> Result<(), String> {
+                let probe = |x: f64, whole: bool| -> Result<(), String> {
                     let mut t = table.clone();
-                    apply_override(&mut t, &format!("{canonical}={value}"))
+                    Override::number(&canonical, x, whole, &x.to_string())
+                        .and_then(|o| o.apply(&mut t))
                         .map_err(|e| e.to_string())?;
                     RawScenario::deserialize(toml::Value::Table(t))
                         .map(|_| ())
                         .map_err(|e| e.to_string().trim().to_string())
                 };
-                match probe("0.5") {
+                match probe(0.5, false) {
                     Ok(()) => field(NumberKind::Real, None),
-                    Err(real) => match probe("1") {
+                    Err(real) => match probe(1.0, true) {
                         Ok(()) => field(NumberKind::Integer, None),
                         Err(_) => Err(not_a_number(&real)),
                     },

@@ -257,19 +257,7 @@ impl MujocoPlant {
         q: &DVector<f64>,
         v: &Vector6<f64>,
     ) -> Result<StageRates, PlantError> {
-        let rq = r.quaternion();
-        let (qa, da, u) = (self.qpos_adr.clone(), self.dof_adr.clone(), self.u.clone());
-        let qpos = self.data.qpos_mut();
-        qpos[..3].copy_from_slice(x.as_slice());
-        qpos[3..7].copy_from_slice(&[rq.w, rq.i, rq.j, rq.k]);
-        for (j, &a) in qa.iter().enumerate() {
-            qpos[a] = q[j];
-        }
-        let qvel = self.data.qvel_mut();
-        qvel[..6].copy_from_slice(v.as_slice());
-        for (j, &d) in da.iter().enumerate() {
-            qvel[d] = u[j];
-        }
+        self.write_state(x, r, q, v);
         self.refresh();
         let (a, _, _) = self.root_acceleration()?;
         let w = r * Vector3::new(v[3], v[4], v[5]);
@@ -318,20 +306,31 @@ impl MujocoPlant {
         let r = exp(&mix(&dth)) * r0;
         let v = v0 + (dv[0] + 2.0 * dv[1] + 2.0 * dv[2] + dv[3]) * (h / 6.0);
         let q = &q0 + h * &u;
+        self.write_state(&x, &r, &q, &v);
+        Ok(())
+    }
+
+    /// Puts the object's position `x`, attitude `r` and free-joint velocity `v`, the joints'
+    /// coordinates `q` and their held rates into MuJoCo's state (`qpos`, `qvel`).
+    fn write_state(
+        &mut self,
+        x: &Vector3<f64>,
+        r: &UnitQuaternion<f64>,
+        q: &DVector<f64>,
+        v: &Vector6<f64>,
+    ) {
         let rq = r.quaternion();
-        let (qa, da) = (self.qpos_adr.clone(), self.dof_adr.clone());
         let qpos = self.data.qpos_mut();
         qpos[..3].copy_from_slice(x.as_slice());
         qpos[3..7].copy_from_slice(&[rq.w, rq.i, rq.j, rq.k]);
-        for (j, &a) in qa.iter().enumerate() {
+        for (j, &a) in self.qpos_adr.iter().enumerate() {
             qpos[a] = q[j];
         }
         let qvel = self.data.qvel_mut();
         qvel[..6].copy_from_slice(v.as_slice());
-        for (j, &d) in da.iter().enumerate() {
-            qvel[d] = u[j];
+        for (j, &d) in self.dof_adr.iter().enumerate() {
+            qvel[d] = self.u[j];
         }
-        Ok(())
     }
 
     /// Recompiles the model at timestep `h` when it differs from the compiled one, the state
