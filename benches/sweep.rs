@@ -11,9 +11,11 @@
 //! (156.6 MB) on 1 thread, 1 712 801 on 2; 1070.5 per sample.
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use freefloat::output::sweep::variant_report;
+use freefloat::analysis::analysed_job;
+use freefloat::output::report::Report;
 use freefloat::run::sweep::{Plan, Pool, Vary};
 use freefloat::run::Mode;
+use freefloat::run::Stop;
 use freefloat::scenario;
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::hint::black_box;
@@ -68,7 +70,16 @@ fn bench_sweep(c: &mut Criterion) {
         let sweep = || {
             pool.run(
                 &scenarios,
-                |sc| variant_report(sc, &engines, Mode::ClosedLoop, || false),
+                |sc| {
+                    analysed_job(
+                        sc,
+                        &engines,
+                        Mode::ClosedLoop,
+                        || false,
+                        Stop::when(|| false),
+                    )
+                    .map(|a| Report::of_analysed(sc, &a))
+                },
                 || {},
                 || false,
             )

@@ -221,13 +221,7 @@ fn pilot_round(
         .map(|p| &mut **p as &mut dyn Plant)
         .collect();
     let started = std::time::Instant::now();
-    let observe = |_: usize, _: usize| {
-        if interrupted() {
-            Err(Stop::Interrupted)
-        } else {
-            Ok(())
-        }
-    };
+    let observe = Stop::when(&interrupted);
     let trajectories = run(sc, &mut refs, drive, &probe_samples(sc.samples()), observe)?;
     let wall_time_s = started.elapsed().as_secs_f64();
     Ok(levels

@@ -7,8 +7,7 @@ use super::common::{
 };
 use super::Outcome;
 use anyhow::{bail, Context, Result};
-use freefloat::analysis::analyze_job;
-use freefloat::analysis::sizing::sized_job;
+use freefloat::analysis::analysed_job;
 use freefloat::output::baseline::{self, Baseline, Tolerances};
 use freefloat::output::files::{write_new, OutputSet};
 use freefloat::output::report::Report;
@@ -151,17 +150,13 @@ fn reports(work: &[Work], threads: Option<u16>) -> Result<Vec<Result<Report>>> {
     let reports = pool.install(|| {
         work.par_iter()
             .map(|Work { sc, .. }| {
-                let (job, sizing) =
-                    sized_job(sc, &engines, Mode::ClosedLoop, interrupted, |_, _| {
-                        bar.inc(1);
-                        if interrupted() {
-                            Err(Stop::Interrupted)
-                        } else {
-                            Ok(())
-                        }
-                    })
-                    .with_context(|| format!("running scenario '{}'", sc.name))?;
-                Ok(Report::of(sc, &job, &analyze_job(sc, &job)).with_sizing(sizing))
+                let stop = Stop::when(interrupted);
+                let a = analysed_job(sc, &engines, Mode::ClosedLoop, interrupted, |k, p| {
+                    bar.inc(1);
+                    stop(k, p)
+                })
+                .with_context(|| format!("running scenario '{}'", sc.name))?;
+                Ok(Report::of_analysed(sc, &a))
             })
             .collect()
     });

@@ -10,8 +10,7 @@ use super::common::{
 use super::Outcome;
 use anyhow::{bail, Context, Result};
 use freefloat::analysis::agreement::{shortfall, Cause, Shortfall};
-use freefloat::analysis::sizing::sized_job;
-use freefloat::analysis::{analyze_job, PlantAnalysis};
+use freefloat::analysis::{analysed_job, PlantAnalysis};
 use freefloat::output::files::{write_new, OutputSet};
 use freefloat::output::mcap::{write_job_log, DisplayOffsets, LogMeta};
 use freefloat::output::plots::{plot_names, write_plots};
@@ -200,22 +199,18 @@ fn simulate(sc: &Scenario, args: &RunArgs, mode: Mode) -> Result<Ran> {
         args.quiet || args.json,
     );
     let started = std::time::Instant::now();
-    let job = sized_job(sc, engines, mode, interrupted, |_, _| {
+    let stop = Stop::when(interrupted);
+    let a = analysed_job(sc, engines, mode, interrupted, |k, p| {
         bar.inc(1);
-        if interrupted() {
-            Err(Stop::Interrupted)
-        } else {
-            Ok(())
-        }
+        stop(k, p)
     });
     bar.finish_and_clear();
-    let (job, sizing) = job.with_context(|| format!("running scenario '{}'", sc.name))?;
+    let a = a.with_context(|| format!("running scenario '{}'", sc.name))?;
     let wall_time = started.elapsed().as_secs_f64();
-    let analyses = analyze_job(sc, &job);
-    let report = Report::of(sc, &job, &analyses).with_sizing(sizing);
+    let report = Report::of_analysed(sc, &a);
     Ok(Ran {
-        job,
-        analyses,
+        job: a.job,
+        analyses: a.analyses,
         report,
         wall_time,
     })

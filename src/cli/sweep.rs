@@ -12,15 +12,17 @@ use super::common::{
 };
 use super::Outcome;
 use anyhow::{bail, Result};
+use freefloat::analysis::analysed_job;
 use freefloat::analysis::FigureId;
 use freefloat::output::files::write_new;
+use freefloat::output::report::Report;
 use freefloat::output::shard::{part_name, part_text};
 use freefloat::output::sweep::{
-    csv_name, headline_figures, plot_name, run_plants, sweep_csv, variant_report, write_sweep_plots,
+    csv_name, headline_figures, plot_name, run_plants, sweep_csv, write_sweep_plots,
 };
 use freefloat::run::shard::Shard;
 use freefloat::run::sweep::{Plan, Pool, RandomInitial, Vary};
-use freefloat::run::Mode;
+use freefloat::run::{Mode, Stop};
 use std::fmt::Write as _;
 
 /// `text` cut to `width` characters, with `...` when cut.
@@ -130,7 +132,11 @@ pub fn sweep(args: SweepArgs) -> Result<Outcome> {
     let started = std::time::Instant::now();
     let outcomes = pool.run(
         &scenarios,
-        |sc| variant_report(sc, engines, mode, interrupted).map_err(|e| said_once(&e)),
+        |sc| {
+            analysed_job(sc, engines, mode, interrupted, Stop::when(interrupted))
+                .map(|a| Report::of_analysed(sc, &a))
+                .map_err(|e| said_once(&e))
+        },
         || bar.inc(1),
         interrupted,
     );

@@ -3,7 +3,7 @@
 
 use super::table::{Align, Table};
 use crate::analysis::sizing::SubstepSizing;
-use crate::analysis::{FigureId, Figures, PlantAnalysis, FIGURES};
+use crate::analysis::{AnalysedJob, FigureId, Figures, PlantAnalysis, FIGURES};
 use crate::run::Job;
 use crate::scenario::Scenario;
 use std::collections::BTreeMap;
@@ -83,6 +83,11 @@ impl Report {
     pub fn with_sizing(mut self, sizing: Vec<SubstepSizing>) -> Self {
         self.sizing = sizing;
         self
+    }
+
+    /// The report of an analysed job, its sizing included: what `run` writes.
+    pub fn of_analysed(sc: &Scenario, a: &AnalysedJob) -> Self {
+        Report::of(sc, &a.job, &a.analyses).with_sizing(a.sizing.clone())
     }
 
     /// The figures of the plant called `plant`.

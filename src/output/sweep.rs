@@ -1,4 +1,4 @@
-//! A sweep's outputs: the report of each variant (exactly `freefloat run`'s), the CSV with one
+//! A sweep's outputs from the report of each variant (exactly `freefloat run`'s): the CSV with one
 //! row per variant, and one SVG plot per headline figure against the first varied field.
 //!
 //! * CSV (`<scenario>.sweep.csv`): `variant`, the varied fields (their TOML paths; with random
@@ -16,12 +16,9 @@
 
 use super::plots::{sweep_plot, PlotError, SweepSeries};
 use super::report::Report;
-use crate::analysis::sizing::{sized_job, SizingError};
-use crate::analysis::{analyze_job, FigureDef, FigureId, FIGURES};
+use crate::analysis::{FigureDef, FigureId, FIGURES};
 use crate::plant::{registry, PlantKind};
 use crate::run::sweep::{Plan, Variant};
-use crate::run::{Mode, Stop};
-use crate::scenario::Scenario;
 use std::path::PathBuf;
 
 /// Most curves of one plant in a sweep plot; more combinations of the other varied fields are
@@ -30,25 +27,6 @@ pub const MAX_CURVES_PER_PLANT: usize = 6;
 
 /// A variant's outcome: its report, or why its run failed.
 pub type Outcome = Result<Report, String>;
-
-/// The report of one variant: [`sized_job`], [`analyze_job`], [`Report::of`], exactly what
-/// `freefloat run` reports for the same scenario. `stop` is asked between samples.
-pub fn variant_report(
-    sc: &Scenario,
-    engines: &[&'static PlantKind],
-    mode: Mode,
-    stop: impl Fn() -> bool + Sync,
-) -> Result<Report, SizingError> {
-    let (job, sizing) = sized_job(sc, engines, mode, &stop, |_, _| {
-        if stop() {
-            Err(Stop::Interrupted)
-        } else {
-            Ok(())
-        }
-    })?;
-    let analyses = analyze_job(sc, &job);
-    Ok(Report::of(sc, &job, &analyses).with_sizing(sizing))
-}
 
 /// The headline figures, in registry order.
 pub fn headline_figures() -> impl Iterator<Item = &'static FigureDef> {

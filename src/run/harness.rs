@@ -23,6 +23,22 @@ pub enum Stop {
     Failed(Box<dyn std::error::Error + Send + Sync>),
 }
 
+impl Stop {
+    /// An observer of a run's samples that stops it ([`Stop::Interrupted`]) once `interrupted`
+    /// says so, and sees nothing else.
+    pub fn when(
+        interrupted: impl Fn() -> bool + Sync,
+    ) -> impl Fn(usize, usize) -> Result<(), Stop> + Sync {
+        move |_, _| {
+            if interrupted() {
+                Err(Stop::Interrupted)
+            } else {
+                Ok(())
+            }
+        }
+    }
+}
+
 /// Why a run stopped.
 #[derive(Debug, thiserror::Error)]
 pub enum RunError {

@@ -53,19 +53,13 @@ pub fn convergence_runs_until(
     let reference = run_reference(sc)?;
     let drive = Drive::Replay(reference.applied_rates());
     let mut levels = Vec::new();
-    let observe = |_: usize, _: usize| {
-        if interrupted() {
-            Err(Stop::Interrupted)
-        } else {
-            Ok(())
-        }
-    };
+    let observe = Stop::when(&interrupted);
     for &m in substeps {
         let mut settings = sc.plants.clone();
         (plant.set_substeps)(&mut settings, m);
         let started = std::time::Instant::now();
         let mut p = plant.build(&sc.system, &sc.initial, &settings)?;
-        let engine = run(sc, &mut [p.as_mut()], &drive, &[], observe)?.remove(0);
+        let engine = run(sc, &mut [p.as_mut()], &drive, &[], &observe)?.remove(0);
         let cost = started.elapsed().as_secs_f64() * 1e6 / sc.samples().max(1) as f64;
         levels.push(LevelRuns {
             substeps: m,
