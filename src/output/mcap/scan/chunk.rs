@@ -368,3 +368,138 @@ impl Decompressor for ZstdDecoder {
         "zstd"
     }
 }
+
+#[cfg(test)]
+mod tests {
+    //! Why a zstd chunk stopped reaches the scan as a [`ZstdStop`], so each cause keeps its
+    //! own message: a frame cut short, data zstd refuses, and a whole frame, on a log of one
+    //! chunk built byte by byte.
+
+    use super::super::{scan, Damage, ScanStats};
+    use crate::output::mcap::LogError;
+    use mcap::MAGIC;
+    use std::path::Path;
+
+    fn record(opcode: u8, body: &[u8]) -> Vec<u8> {
+        let mut r = vec![opcode];
+        r.extend_from_slice(&(body.len() as u64).to_le_bytes());
+        r.extend_from_slice(body);
+        r
+    }
+
+    fn string(s: &str) -> Vec<u8> {
+        let mut b = (s.len() as u32).to_le_bytes().to_vec();
+        b.extend_from_slice(s.as_bytes());
+        b
+    }
+
+    /// A channel (ID 1, no schema) and a message on it at log time 7: 62 bytes.
+    fn records() -> Vec<u8> {
+        let mut channel = [1u16.to_le_bytes(), 0u16.to_le_bytes()].concat();
+        channel.extend([string("/t"), string("x"), 0u32.to_le_bytes().to_vec()].concat());
+        let mut message = [1u16.to_le_bytes().to_vec(), 0u32.to_le_bytes().to_vec()].concat();
+        message.extend([7u64.to_le_bytes(), 7u64.to_le_bytes()].concat());
+        message.extend_from_slice(b"abc");
+        [record(0x04, &channel), record(0x05, &message)].concat()
+    }
+
+    /// A zstd frame (RFC 8878: no content size, a 1 KiB window) of one raw block holding
+    /// `data`, the last block of the frame if `last`.
+    fn raw_frame(data: &[u8], last: bool) -> Vec<u8> {
+        let mut f = vec![0x28, 0xb5, 0x2f, 0xfd, 0x00, 0x00];
+        let block = (data.len() as u32) << 3 | u32::from(last);
+        f.extend_from_slice(&block.to_le_bytes()[..3]);
+        f.extend_from_slice(data);
+        f
+    }
+
+    /// A log of one zstd chunk (at byte 26) holding `compressed`, declaring `uncompressed`
+    /// bytes and no CRC.
+    fn log(compressed: &[u8], uncompressed: u64) -> Vec<u8> {
+        let mut chunk = [7u64.to_le_bytes(), 7u64.to_le_bytes()].concat();
+        chunk.extend_from_slice(&uncompressed.to_le_bytes());
+        chunk.extend_from_slice(&0u32.to_le_bytes());
+        chunk.extend(string("zstd"));
+        chunk.extend_from_slice(&(compressed.len() as u64).to_le_bytes());
+        chunk.extend_from_slice(compressed);
+        let header = [string(""), string("t")].concat();
+        [
+            MAGIC.to_vec(),
+            record(0x01, &header),
+            record(0x06, &chunk),
+            record(0x0f, &0u32.to_le_bytes()),
+            record(0x02, &[0u8; 20]),
+            MAGIC.to_vec(),
+        ]
+        .concat()
+    }
+
+    fn problem(bytes: &[u8]) -> String {
+        let r = scan(
+            Path::new("t.mcap"),
+            bytes,
+            &mut |_, _, _| Ok(()),
+            &mut ScanStats::default(),
+        );
+        match r {
+            Err(LogError::Damaged {
+                damage:
+                    Damage::Chunk {
+                        offset: 26,
+                        problem,
+                    },
+                ..
+            }) => problem,
+            other => panic!("expected a chunk refused at byte 26, got {other:?}"),
+        }
+    }
+
+    #[test]
+    fn a_frame_cut_short_is_data_that_end_before_the_declared_size() {
+        let r = records();
+        // The block declares 62 bytes; 20 are there.
+        let cut = &raw_frame(&r, true)[..6 + 3 + 20];
+        let p = problem(&log(cut, r.len() as u64));
+        assert_eq!(
+            p,
+            "its zstd data end before the 62 uncompressed bytes its header declares"
+        );
+        // A whole frame that holds fewer bytes than declared ends the same way; so does one
+        // whose last block is still to come.
+        let p = problem(&log(&raw_frame(&r, true), r.len() as u64 + 5));
+        assert_eq!(
+            p,
+            "its zstd data end before the 67 uncompressed bytes its header declares"
+        );
+        let p = problem(&log(&raw_frame(&r, false), r.len() as u64 + 5));
+        assert_eq!(
+            p,
+            "its zstd data end before the 67 uncompressed bytes its header declares"
+        );
+    }
+
+    #[test]
+    fn data_zstd_refuses_is_named_by_zstd() {
+        let p = problem(&log(b"garbage!garbage!", 50));
+        assert_eq!(p, "zstd: Unknown frame descriptor");
+    }
+
+    #[test]
+    fn a_whole_frame_of_the_declared_size_is_read() {
+        let r = records();
+        let bytes = log(&raw_frame(&r, true), r.len() as u64);
+        let mut messages = 0;
+        let scan = scan(
+            Path::new("t.mcap"),
+            &bytes[..],
+            &mut |_, h, data| {
+                messages += 1;
+                assert_eq!((h.log_time, data), (7, &b"abc"[..]));
+                Ok(())
+            },
+            &mut ScanStats::default(),
+        );
+        assert!(scan.is_ok(), "{scan:?}");
+        assert_eq!(messages, 1);
+    }
+}

@@ -270,19 +270,21 @@ impl<S: Source + ?Sized> Scanner<'_, '_, '_, S> {
         Ok(())
     }
 
-    /// Resolves the index records `indexes` (of the summary record kind `record`), each
+    /// Resolves the index records `indexes` (of the summary record kind `names.index`), each
     /// pointing (`points_at`) at the start of one of the data section's records of the kind
-    /// `kind`, `targets`: an index must point at one, and at most one index at each. `check`
-    /// compares an index with its target. Returns which targets are indexed.
+    /// `names.target`, `targets`: an index must point at one, at most one index at each, and
+    /// `check` compares an index with its target. When the summary has indexes of the kind,
+    /// every target must have one; `missing` says what is wrong when the first of those
+    /// without one is not indexed.
     fn resolve<I, T>(
         &self,
-        record: &'static str,
-        kind: &str,
+        names: IndexNames,
         indexes: &[(u64, I)],
         points_at: impl Fn(&I) -> u64,
         targets: &[Indexed<T>],
         check: impl Fn(&I, &Indexed<T>) -> Result<(), String>,
-    ) -> Res<Vec<bool>> {
+        missing: impl FnOnce(&Indexed<T>) -> String,
+    ) -> Res<()> {
         // Looked up by offset: a forged summary may hold many.
         let at: HashMap<u64, usize> = targets
             .iter()
@@ -291,24 +293,32 @@ impl<S: Source + ?Sized> Scanner<'_, '_, '_, S> {
             .collect();
         let mut seen = vec![false; targets.len()];
         for (off, index) in indexes {
-            let bad = |p: String| self.r.bad_summary(record, *off, p);
+            let bad = |p: String| self.r.bad_summary(names.index, *off, p);
             let Some(&i) = at.get(&points_at(index)) else {
                 return Err(bad(format!(
-                    "points at byte {}, where no {kind} record starts (the file has {} bytes)",
+                    "points at byte {}, where no {} record starts (the file has {} bytes)",
                     points_at(index),
+                    names.target,
                     self.r.size
                 )));
             };
             let t = &targets[i];
             if std::mem::replace(&mut seen[i], true) {
                 return Err(bad(format!(
-                    "indexes the {kind} at byte {} a second time",
-                    t.offset
+                    "indexes the {} at byte {} a second time",
+                    names.target, t.offset
                 )));
             }
             check(index, t).map_err(bad)?;
         }
-        Ok(seen)
+        match (indexes.first(), seen.iter().position(|x| !x)) {
+            (Some((first, _)), Some(i)) => {
+                Err(self
+                    .r
+                    .bad_summary(names.index, *first, missing(&targets[i])))
+            }
+            _ => Ok(()),
+        }
     }
 
     /// Chunk indexes: one per chunk, each equal to what it indexes.
@@ -322,34 +332,26 @@ impl<S: Source + ?Sized> Scanner<'_, '_, '_, S> {
                 record: c,
             })
             .collect();
-        let indexed = self.resolve(
-            "chunk index",
-            "chunk",
+        self.resolve(
+            IndexNames {
+                index: "chunk index",
+                target: "chunk",
+            },
             &s.chunk_indexes,
             |ci| ci.chunk_start_offset,
             &chunks,
             |ci, c| chunk_index_matches(ci, c.record),
-        )?;
-        if let (Some((first, _)), Some(i)) =
-            (s.chunk_indexes.first(), indexed.iter().position(|x| !x))
-        {
-            return Err(self.r.bad_summary(
-                "chunk index",
-                *first,
-                format!(
-                    "no chunk index for the chunk at byte {}",
-                    self.chunks[i].offset
-                ),
-            ));
-        }
-        Ok(())
+            |c| format!("no chunk index for the chunk at byte {}", c.offset),
+        )
     }
 
     /// Attachment indexes: one per attachment, each equal to what it indexes.
     fn check_attachment_indexes(&self, s: &Summary) -> Res<()> {
-        let seen = self.resolve(
-            "attachment index",
-            "attachment",
+        self.resolve(
+            IndexNames {
+                index: "attachment index",
+                target: "attachment",
+            },
             &s.attachment_indexes,
             |ai| ai.offset,
             &self.attachments,
@@ -383,28 +385,23 @@ impl<S: Source + ?Sized> Scanner<'_, '_, '_, S> {
                 }
                 Ok(())
             },
-        )?;
-        if let Some((first, _)) = s.attachment_indexes.first() {
-            if seen.iter().any(|x| !x) {
-                return Err(self.r.bad_summary(
-                    "attachment index",
-                    *first,
-                    format!(
-                        "{} attachment indexes for {} attachments",
-                        s.attachment_indexes.len(),
-                        self.attachments.len()
-                    ),
-                ));
-            }
-        }
-        Ok(())
+            |_| {
+                format!(
+                    "{} attachment indexes for {} attachments",
+                    s.attachment_indexes.len(),
+                    self.attachments.len()
+                )
+            },
+        )
     }
 
     /// Metadata indexes: one per metadata record, each equal to what it indexes.
     fn check_metadata_indexes(&self, s: &Summary) -> Res<()> {
-        let seen = self.resolve(
-            "metadata index",
-            "metadata",
+        self.resolve(
+            IndexNames {
+                index: "metadata index",
+                target: "metadata",
+            },
             &s.metadata_indexes,
             |mi| mi.offset,
             &self.metadata,
@@ -416,21 +413,14 @@ impl<S: Source + ?Sized> Scanner<'_, '_, '_, S> {
                     mi.name, mi.length, m.offset, m.record.name, m.length
                 )),
             },
-        )?;
-        if let Some((first, _)) = s.metadata_indexes.first() {
-            if seen.iter().any(|x| !x) {
-                return Err(self.r.bad_summary(
-                    "metadata index",
-                    *first,
-                    format!(
-                        "{} metadata indexes for {} metadata records",
-                        s.metadata_indexes.len(),
-                        self.metadata.len()
-                    ),
-                ));
-            }
-        }
-        Ok(())
+            |_| {
+                format!(
+                    "{} metadata indexes for {} metadata records",
+                    s.metadata_indexes.len(),
+                    self.metadata.len()
+                )
+            },
+        )
     }
 
     /// Summary offsets: each group a run of records of its opcode, all of them.
@@ -483,6 +473,12 @@ impl<S: Source + ?Sized> Scanner<'_, '_, '_, S> {
         }
         Ok(())
     }
+}
+
+/// The names of an index kind, for messages: the summary record and the record it indexes.
+struct IndexNames {
+    index: &'static str,
+    target: &'static str,
 }
 
 /// Whether the chunk index `ci` equals the chunk `c` in every field; otherwise what differs.
