@@ -10,7 +10,7 @@ use super::records;
 use super::scanner::{Indexed, Res, Scanner};
 use super::MAX_RETAINED;
 use super::{Damage, Location, ScannedAttachment, ScannedChannel, Source, MAX_KEPT_ATTACHMENT};
-use mcap::records::op;
+use mcap::records::{op, AttachmentHeader};
 use mcap::{Channel, Schema};
 use std::borrow::Cow;
 use std::sync::Arc;
@@ -240,47 +240,9 @@ impl<S: Source + ?Sized> Scanner<'_, '_, '_, S> {
     /// stores one), and kept (see [`ScannedAttachment::data`]) only when small.
     pub(super) fn attachment(&mut self, start: u64, len: u64) -> Res<()> {
         let at = Location::File(start);
-        let bad = |s: &Self, e: String| s.r.bad_record(op::ATTACHMENT, at, e);
         let body_at = start + PREFIX as u64;
         let head = self.r.bytes_at(body_at, len.min(PIECE))?;
-        let mut f = Fields::new(&head);
-        let (header, n) = records::attachment_head(&mut f).map_err(|e| {
-            if len > PIECE {
-                bad(
-                    self,
-                    format!(
-                        "its name and media type take more than the first {PIECE} bytes of the \
-                         record ({e})"
-                    ),
-                )
-            } else {
-                bad(self, e)
-            }
-        })?;
-        // The data, then a 4-byte CRC, then nothing: the checks `Fields` would make.
-        let data_at = f.consumed() as u64;
-        let left = len - data_at;
-        if n > left {
-            return Err(bad(
-                self,
-                format!("field 'data' needs {n} bytes, only {left} are left in the record"),
-            ));
-        }
-        match left - n {
-            4 => {}
-            r if r < 4 => {
-                return Err(bad(
-                    self,
-                    format!("field 'crc' needs 4 bytes, only {r} are left in the record"),
-                ))
-            }
-            r => {
-                return Err(bad(
-                    self,
-                    format!("{} bytes left over after the last field", r - 4),
-                ))
-            }
-        }
+        let (header, data_at, n) = self.attachment_layout(at, len, &head)?;
         // The record's prefix, as the framing read it, continues the data section's CRC.
         let mut prefix = [op::ATTACHMENT; PREFIX];
         prefix[1..].copy_from_slice(&len.to_le_bytes());
@@ -293,38 +255,16 @@ impl<S: Source + ?Sized> Scanner<'_, '_, '_, S> {
         let keep = n <= MAX_KEPT_ATTACHMENT
             && self.retained.saturating_add(n).saturating_add(PIECE) <= MAX_RETAINED;
         let mut data = keep.then(|| Vec::with_capacity(n as usize));
-        let mut hasher = crc32fast::Hasher::new();
-        let mut piece = Vec::new();
         // Without a CRC to check, the bytes of an attachment not kept are not read at all.
         let read_to = if crc != 0 || keep { covered } else { 0 };
-        let mut pos = 0u64;
-        while pos < read_to {
-            let m = PIECE.min(covered - pos);
-            let bytes: &[u8] = if pos + m <= head.len() as u64 {
-                &head[pos as usize..(pos + m) as usize]
-            } else {
-                piece.resize(m as usize, 0);
-                self.r.read_at(body_at + pos, &mut piece)?;
-                &piece
-            };
-            hasher.update(bytes);
-            self.data_crc.feed(body_at + pos, bytes);
-            if let Some(d) = data.as_mut() {
-                let lo = data_at.saturating_sub(pos).min(m) as usize;
-                d.extend_from_slice(&bytes[lo..]);
-            }
-            pos += m;
-        }
+        let found = self.stream_attachment(body_at, &head, data_at, read_to, data.as_mut())?;
         self.data_crc.feed(body_at + covered, &crc_bytes);
-        if crc != 0 {
-            let found = hasher.finalize();
-            if found != crc {
-                return Err(self.r.damage(Damage::Crc {
-                    what: format!("attachment '{}' at byte {start}", header.name),
-                    expected: crc,
-                    found,
-                }));
-            }
+        if crc != 0 && found != crc {
+            return Err(self.r.damage(Damage::Crc {
+                what: format!("attachment '{}' at byte {start}", header.name),
+                expected: crc,
+                found,
+            }));
         }
         let kept = data.as_ref().map_or(0, |d| d.len() as u64);
         self.retain(
@@ -345,6 +285,79 @@ impl<S: Source + ?Sized> Scanner<'_, '_, '_, S> {
             },
         });
         Ok(())
+    }
+
+    /// The header of the attachment record at `at` of `len` body bytes, from `head` (its
+    /// first [`PIECE`] bytes), where its data starts in the body and its size: the data, then
+    /// a 4-byte CRC, then nothing (the checks [`Fields`] would make on the whole body).
+    fn attachment_layout(
+        &self,
+        at: Location,
+        len: u64,
+        head: &[u8],
+    ) -> Res<(AttachmentHeader, u64, u64)> {
+        let bad = |e: String| self.r.bad_record(op::ATTACHMENT, at, e);
+        let mut f = Fields::new(head);
+        let (header, n) = records::attachment_head(&mut f).map_err(|e| {
+            bad(match len > PIECE {
+                true => format!(
+                    "its name and media type take more than the first {PIECE} bytes of the \
+                     record ({e})"
+                ),
+                false => e,
+            })
+        })?;
+        let data_at = f.consumed() as u64;
+        let left = len - data_at;
+        if n > left {
+            return Err(bad(format!(
+                "field 'data' needs {n} bytes, only {left} are left in the record"
+            )));
+        }
+        match left - n {
+            4 => Ok((header, data_at, n)),
+            r if r < 4 => Err(bad(format!(
+                "field 'crc' needs 4 bytes, only {r} are left in the record"
+            ))),
+            r => Err(bad(format!(
+                "{} bytes left over after the last field",
+                r - 4
+            ))),
+        }
+    }
+
+    /// Reads the first `read_to` bytes of the attachment body at `body_at` (whose first
+    /// bytes are `head`) a [`PIECE`] at a time, feeding the data section's CRC and adding the
+    /// bytes from `data_at` on to `data`; returns their CRC.
+    fn stream_attachment(
+        &mut self,
+        body_at: u64,
+        head: &[u8],
+        data_at: u64,
+        read_to: u64,
+        mut data: Option<&mut Vec<u8>>,
+    ) -> Res<u32> {
+        let mut hasher = crc32fast::Hasher::new();
+        let mut piece = Vec::new();
+        let mut pos = 0u64;
+        while pos < read_to {
+            let m = PIECE.min(read_to - pos);
+            let bytes: &[u8] = if pos + m <= head.len() as u64 {
+                &head[pos as usize..(pos + m) as usize]
+            } else {
+                piece.resize(m as usize, 0);
+                self.r.read_at(body_at + pos, &mut piece)?;
+                &piece
+            };
+            hasher.update(bytes);
+            self.data_crc.feed(body_at + pos, bytes);
+            if let Some(d) = data.as_mut() {
+                let lo = data_at.saturating_sub(pos).min(m) as usize;
+                d.extend_from_slice(&bytes[lo..]);
+            }
+            pos += m;
+        }
+        Ok(hasher.finalize())
     }
 
     /// A metadata record at `start`, of `length` bytes.

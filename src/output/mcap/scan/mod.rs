@@ -17,11 +17,13 @@
 //! - **CRCs**: every chunk's (of its uncompressed records), every attachment's, the data
 //!   section's and the summary section's, when the file stores one (0 means "not computed").
 //!   A chunk's records are used only after its CRC has matched, so no number ever comes from
-//!   a corrupted chunk.
+//!   a corrupted chunk. A section's CRC is fed with the records as the scan reads them, so no
+//!   section is read twice.
 //! - **Decompression** is bounded before it starts: a chunk must declare at most
 //!   [`MAX_CHUNK_UNCOMPRESSED`] bytes, it is decompressed into exactly what it declares (the
-//!   `mcap` crate's zstd reader, fed one chunk whose header has been checked here), and the
-//!   declared sizes of all chunks of a file together may not exceed [`decompression_budget`].
+//!   `mcap` crate's streaming reader with freefloat's zstd decoder, fed one chunk whose
+//!   header has been checked here), and the declared sizes of all chunks of a file together
+//!   may not exceed [`decompression_budget`].
 //!   Decompression time is linear in the bytes produced, so this bounds time as well as memory.
 //! - **The summary** (statistics, chunk, attachment and metadata indexes, summary offsets,
 //!   the footer's offsets) is checked against what the scan of the data section found: a count

@@ -484,52 +484,43 @@ struct IndexNames {
 /// Whether the chunk index `ci` equals the chunk `c` in every field; otherwise what differs.
 fn chunk_index_matches(ci: &ChunkIndex, c: &super::scanner::ChunkSeen) -> Result<(), String> {
     let h = &c.header;
-    let mut diffs = Vec::new();
-    let mut cmp = |field: &str, claimed: String, found: String| {
-        if claimed != found {
-            diffs.push(format!("{field} {claimed} (the chunk has {found})"));
-        }
-    };
-    cmp(
-        "chunk_length",
-        ci.chunk_length.to_string(),
-        c.length.to_string(),
-    );
-    cmp(
-        "message_start_time",
-        ci.message_start_time.to_string(),
-        h.message_start_time.to_string(),
-    );
-    cmp(
-        "message_end_time",
-        ci.message_end_time.to_string(),
-        h.message_end_time.to_string(),
-    );
-    cmp(
-        "compression",
-        format!("'{}'", ci.compression),
-        format!("'{}'", h.compression),
-    );
-    cmp(
-        "compressed_size",
-        ci.compressed_size.to_string(),
-        h.compressed_size.to_string(),
-    );
-    cmp(
-        "uncompressed_size",
-        ci.uncompressed_size.to_string(),
-        h.uncompressed_size.to_string(),
-    );
-    cmp(
-        "message_index_offsets",
+    let num = |field, claimed: u64, found: u64| (field, claimed.to_string(), found.to_string());
+    let quoted = |s: &str| format!("'{s}'");
+    let offsets = (
         format!("{:?}", ci.message_index_offsets),
         format!("{:?}", c.message_indexes),
     );
-    cmp(
-        "message_index_length",
-        ci.message_index_length.to_string(),
-        c.message_index_length.to_string(),
-    );
+    let fields = [
+        num("chunk_length", ci.chunk_length, c.length),
+        num(
+            "message_start_time",
+            ci.message_start_time,
+            h.message_start_time,
+        ),
+        num("message_end_time", ci.message_end_time, h.message_end_time),
+        (
+            "compression",
+            quoted(&ci.compression),
+            quoted(&h.compression),
+        ),
+        num("compressed_size", ci.compressed_size, h.compressed_size),
+        num(
+            "uncompressed_size",
+            ci.uncompressed_size,
+            h.uncompressed_size,
+        ),
+        ("message_index_offsets", offsets.0, offsets.1),
+        num(
+            "message_index_length",
+            ci.message_index_length,
+            c.message_index_length,
+        ),
+    ];
+    let diffs: Vec<String> = fields
+        .into_iter()
+        .filter(|(_, claimed, found)| claimed != found)
+        .map(|(field, claimed, found)| format!("{field} {claimed} (the chunk has {found})"))
+        .collect();
     match diffs.is_empty() {
         true => Ok(()),
         false => Err(format!(
