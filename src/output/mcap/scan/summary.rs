@@ -274,8 +274,7 @@ impl<S: Source + ?Sized> Scanner<'_, '_, '_, S> {
     /// pointing (`points_at`) at the start of one of the data section's records of the kind
     /// `names.target`, `targets`: an index must point at one, at most one index at each, and
     /// `check` compares an index with its target. When the summary has indexes of the kind,
-    /// every target must have one; `missing` says what is wrong when the first of those
-    /// without one is not indexed.
+    /// every target must have one.
     fn resolve<I, T>(
         &self,
         names: IndexNames,
@@ -283,7 +282,6 @@ impl<S: Source + ?Sized> Scanner<'_, '_, '_, S> {
         points_at: impl Fn(&I) -> u64,
         targets: &[Indexed<T>],
         check: impl Fn(&I, &Indexed<T>) -> Result<(), String>,
-        missing: impl FnOnce(&Indexed<T>) -> String,
     ) -> Res<()> {
         // Looked up by offset: a forged summary may hold many.
         let at: HashMap<u64, usize> = targets
@@ -311,14 +309,22 @@ impl<S: Source + ?Sized> Scanner<'_, '_, '_, S> {
             }
             check(index, t).map_err(bad)?;
         }
-        match (indexes.first(), seen.iter().position(|x| !x)) {
-            (Some((first, _)), Some(i)) => {
-                Err(self
-                    .r
-                    .bad_summary(names.index, *first, missing(&targets[i])))
-            }
-            _ => Ok(()),
-        }
+        let (Some((first, _)), Some(i)) = (indexes.first(), seen.iter().position(|x| !x)) else {
+            return Ok(());
+        };
+        let problem = match names.plural {
+            Some(plural) => format!(
+                "{} {} indexes for {} {plural}",
+                indexes.len(),
+                names.target,
+                targets.len()
+            ),
+            None => format!(
+                "no {} for the {} at byte {}",
+                names.index, names.target, targets[i].offset
+            ),
+        };
+        Err(self.r.bad_summary(names.index, *first, problem))
     }
 
     /// Chunk indexes: one per chunk, each equal to what it indexes.
@@ -336,12 +342,12 @@ impl<S: Source + ?Sized> Scanner<'_, '_, '_, S> {
             IndexNames {
                 index: "chunk index",
                 target: "chunk",
+                plural: None,
             },
             &s.chunk_indexes,
             |ci| ci.chunk_start_offset,
             &chunks,
             |ci, c| chunk_index_matches(ci, c.record),
-            |c| format!("no chunk index for the chunk at byte {}", c.offset),
         )
     }
 
@@ -351,6 +357,7 @@ impl<S: Source + ?Sized> Scanner<'_, '_, '_, S> {
             IndexNames {
                 index: "attachment index",
                 target: "attachment",
+                plural: Some("attachments"),
             },
             &s.attachment_indexes,
             |ai| ai.offset,
@@ -385,13 +392,6 @@ impl<S: Source + ?Sized> Scanner<'_, '_, '_, S> {
                 }
                 Ok(())
             },
-            |_| {
-                format!(
-                    "{} attachment indexes for {} attachments",
-                    s.attachment_indexes.len(),
-                    self.attachments.len()
-                )
-            },
         )
     }
 
@@ -401,6 +401,7 @@ impl<S: Source + ?Sized> Scanner<'_, '_, '_, S> {
             IndexNames {
                 index: "metadata index",
                 target: "metadata",
+                plural: Some("metadata records"),
             },
             &s.metadata_indexes,
             |mi| mi.offset,
@@ -412,13 +413,6 @@ impl<S: Source + ?Sized> Scanner<'_, '_, '_, S> {
                      '{}' of record length {}",
                     mi.name, mi.length, m.offset, m.record.name, m.length
                 )),
-            },
-            |_| {
-                format!(
-                    "{} metadata indexes for {} metadata records",
-                    s.metadata_indexes.len(),
-                    self.metadata.len()
-                )
             },
         )
     }
@@ -475,10 +469,12 @@ impl<S: Source + ?Sized> Scanner<'_, '_, '_, S> {
     }
 }
 
-/// The names of an index kind, for messages: the summary record and the record it indexes.
+/// The names of an index kind, for messages: the summary record, the record it indexes, and
+/// (when a missing index is told as a count) the plural of what it indexes.
 struct IndexNames {
     index: &'static str,
     target: &'static str,
+    plural: Option<&'static str>,
 }
 
 /// Whether the chunk index `ci` equals the chunk `c` in every field; otherwise what differs.
