@@ -9,7 +9,7 @@
 use super::data::{channel_record, owned};
 use super::reader::{RunningCrc, PREFIX};
 use super::records::{self, record_name};
-use super::scanner::{Indexed, Res, Scanner};
+use super::scanner::{ChunkSeen, Indexed, Res, Scanner};
 use super::{Damage, Source};
 use mcap::records::{
     op, AttachmentIndex, Channel, ChunkIndex, Footer, MetadataIndex, Statistics, SummaryOffset,
@@ -275,19 +275,19 @@ impl<S: Source + ?Sized> Scanner<'_, '_, '_, S> {
     /// `names.target`, `targets`: an index must point at one, at most one index at each, and
     /// `check` compares an index with its target. When the summary has indexes of the kind,
     /// every target must have one.
-    fn resolve<I, T>(
+    fn resolve<I, T: AtOffset>(
         &self,
         names: IndexNames,
         indexes: &[(u64, I)],
         points_at: impl Fn(&I) -> u64,
-        targets: &[Indexed<T>],
-        check: impl Fn(&I, &Indexed<T>) -> Result<(), String>,
+        targets: &[T],
+        check: impl Fn(&I, &T) -> Result<(), String>,
     ) -> Res<()> {
         // Looked up by offset: a forged summary may hold many.
         let at: HashMap<u64, usize> = targets
             .iter()
             .enumerate()
-            .map(|(i, t)| (t.offset, i))
+            .map(|(i, t)| (t.offset(), i))
             .collect();
         let mut seen = vec![false; targets.len()];
         for (off, index) in indexes {
@@ -304,7 +304,8 @@ impl<S: Source + ?Sized> Scanner<'_, '_, '_, S> {
             if std::mem::replace(&mut seen[i], true) {
                 return Err(bad(format!(
                     "indexes the {} at byte {} a second time",
-                    names.target, t.offset
+                    names.target,
+                    t.offset()
                 )));
             }
             check(index, t).map_err(bad)?;
@@ -321,7 +322,9 @@ impl<S: Source + ?Sized> Scanner<'_, '_, '_, S> {
             ),
             None => format!(
                 "no {} for the {} at byte {}",
-                names.index, names.target, targets[i].offset
+                names.index,
+                names.target,
+                targets[i].offset()
             ),
         };
         Err(self.r.bad_summary(names.index, *first, problem))
@@ -329,15 +332,6 @@ impl<S: Source + ?Sized> Scanner<'_, '_, '_, S> {
 
     /// Chunk indexes: one per chunk, each equal to what it indexes.
     fn check_chunk_indexes(&self, s: &Summary) -> Res<()> {
-        let chunks: Vec<Indexed<&super::scanner::ChunkSeen>> = self
-            .chunks
-            .iter()
-            .map(|c| Indexed {
-                offset: c.offset,
-                length: c.length,
-                record: c,
-            })
-            .collect();
         self.resolve(
             IndexNames {
                 index: "chunk index",
@@ -346,8 +340,8 @@ impl<S: Source + ?Sized> Scanner<'_, '_, '_, S> {
             },
             &s.chunk_indexes,
             |ci| ci.chunk_start_offset,
-            &chunks,
-            |ci, c| chunk_index_matches(ci, c.record),
+            &self.chunks,
+            chunk_index_matches,
         )
     }
 
@@ -469,6 +463,24 @@ impl<S: Source + ?Sized> Scanner<'_, '_, '_, S> {
     }
 }
 
+/// A record of the data section that an index points at by its file offset.
+trait AtOffset {
+    /// File offset of the record.
+    fn offset(&self) -> u64;
+}
+
+impl<T> AtOffset for Indexed<T> {
+    fn offset(&self) -> u64 {
+        self.offset
+    }
+}
+
+impl AtOffset for ChunkSeen {
+    fn offset(&self) -> u64 {
+        self.offset
+    }
+}
+
 /// The names of an index kind, for messages: the summary record, the record it indexes, and
 /// (when a missing index is told as a count) the plural of what it indexes.
 struct IndexNames {
@@ -478,7 +490,7 @@ struct IndexNames {
 }
 
 /// Whether the chunk index `ci` equals the chunk `c` in every field; otherwise what differs.
-fn chunk_index_matches(ci: &ChunkIndex, c: &super::scanner::ChunkSeen) -> Result<(), String> {
+fn chunk_index_matches(ci: &ChunkIndex, c: &ChunkSeen) -> Result<(), String> {
     let h = &c.header;
     let num = |field, claimed: u64, found: u64| (field, claimed.to_string(), found.to_string());
     let quoted = |s: &str| format!("'{s}'");
