@@ -165,6 +165,51 @@ pub fn sweep(args: SweepArgs) -> Result<Outcome> {
     commit(files)?;
 
     // The summary, last.
+    let failed = outcomes.iter().filter(|o| o.is_err()).count();
+    let ran = Ran {
+        plan: &plan,
+        grid_len,
+        shard,
+        plants: &plants,
+        outcomes: &outcomes,
+        wall,
+        threads: pool.threads(),
+        csv: &csv_path,
+        plots: &plots,
+    };
+    print(&summary(&args, &base, &ran)?)?;
+    failed_variants(failed, outcomes.len(), &csv_path)
+}
+
+/// What a sweep ran and wrote, for its summary.
+struct Ran<'a> {
+    plan: &'a Plan,
+    /// Variants of the whole grid (more than the plan's for a shard).
+    grid_len: usize,
+    shard: Option<Shard>,
+    plants: &'a [&'static freefloat::plant::PlantKind],
+    outcomes: &'a [freefloat::output::sweep::Outcome],
+    /// Wall time of the variants' runs \[s\].
+    wall: f64,
+    threads: usize,
+    csv: &'a std::path::Path,
+    plots: &'a [(FigureId, std::path::PathBuf, std::path::PathBuf)],
+}
+
+/// The summary of a sweep: what was varied and run, the files, the first failed variants.
+fn summary(args: &SweepArgs, base: &freefloat::scenario::Scenario, ran: &Ran) -> Result<String> {
+    let Ran {
+        plan,
+        grid_len,
+        shard,
+        plants,
+        outcomes,
+        wall,
+        threads,
+        csv: csv_path,
+        plots,
+    } = ran;
+    let (grid_len, wall) = (*grid_len, *wall);
     let failed: Vec<(usize, &String)> = outcomes
         .iter()
         .enumerate()
@@ -237,9 +282,9 @@ pub fn sweep(args: SweepArgs) -> Result<Outcome> {
         ),
     )?;
     row(&mut s, "wall time", &format!("{wall:.2} s"))?;
-    row(&mut s, "threads", &pool.threads().to_string())?;
+    row(&mut s, "threads", &threads.to_string())?;
     row(&mut s, "csv", &csv_path.display().to_string())?;
-    plot_rows(&mut s, &plots)?;
+    plot_rows(&mut s, plots)?;
     const SHOWN: usize = 5;
     for (i, e) in failed.iter().take(SHOWN) {
         let v = &plan.variants[*i];
@@ -258,8 +303,7 @@ pub fn sweep(args: SweepArgs) -> Result<Outcome> {
             ),
         )?;
     }
-    print(&s)?;
-    failed_variants(failed.len(), outcomes.len(), &csv_path)
+    Ok(s)
 }
 
 /// The rows of a sweep's summary that name its plots.

@@ -630,101 +630,26 @@ pub(crate) fn build(
         }
     }
     // Joints, parents resolved by name (duplicates and cycles are the model's to find).
-    let mut joint_fields: Vec<JointField> = Vec::new();
-    let mut joints = Vec::new();
+    let mut js = Joints::default();
     let mut robots = Vec::new();
-    let mut q0 = Vec::new();
-    let mut written = Vec::new();
     let mut delays = Vec::new();
     for (r, robot) in raw.robots.iter().enumerate() {
-        let first_joint = joints.len();
+        let first_joint = js.joints.len();
         let base = match &imports[r] {
-            None => {
-                let mut body = first_body[r];
-                for (l, link) in robot.links.iter().enumerate() {
-                    let field = body_fields[body].clone();
-                    let parent_name = match (&link.parent, l) {
-                        (Some(p), _) => p.clone(),
-                        (None, 0) => o.name.clone(),
-                        (None, _) => robot.links[l - 1].name.clone(),
-                    };
-                    let parent = bodies
-                        .iter()
-                        .position(|b| b.name == parent_name)
-                        .ok_or_else(|| {
-                            FieldError::new(
-                                format!("{field}.parent"),
-                                format!("unknown parent body '{parent_name}'"),
-                            )
-                        })?;
-                    length(&link.position, &format!("{field}.position"))?;
-                    length(&link.child_position, &format!("{field}.child_position"))?;
-                    finite(&link.rpy_deg, &format!("{field}.rpy_deg"))?;
-                    finite(&link.child_rpy_deg, &format!("{field}.child_rpy_deg"))?;
-                    let axis = unit_axis(link.axis, &format!("{field}.axis"))?;
-                    let (q, w) = initial_coordinate(link, &field)?;
-                    q0.push(q);
-                    written.push(w);
-                    joints.push(Joint {
-                        name: format!("{}/joint{}", robot.name, l + 1),
-                        kind: link.joint,
-                        parent,
-                        child: body,
-                        parent_frame: iso(link.position, link.rpy_deg),
-                        child_frame: iso(link.child_position, link.child_rpy_deg),
-                        axis,
-                        limits: Default::default(),
-                    });
-                    joint_fields.push(JointField::Link(field));
-                    body += 1;
-                }
-                match &robot.base {
-                    None => body - 1,
-                    Some(b) => bodies.iter().position(|x| x.name == *b).ok_or_else(|| {
-                        FieldError::new(format!("robot[{r}].base"), format!("unknown body '{b}'"))
-                    })?,
-                }
-            }
-            Some(imp) => {
-                // Import body b > 0 is system body offset + b; import body 0 is the object.
-                let offset = first_body[r] - 1;
-                let index = |b: usize| if b == 0 { 0 } else { offset + b };
-                let urdf = imp.file.display();
-                for (j, joint) in imp.robot.joints.iter().enumerate() {
-                    let mut joint = joint.clone();
-                    if joint.parent == 0 {
-                        joint.parent_frame = imp.grasp * joint.parent_frame;
-                    }
-                    joint.parent = index(joint.parent);
-                    joint.child = index(joint.child);
-                    if robot.limits == Some(super::LimitsPolicy::Ignore) {
-                        joint.limits = Default::default();
-                    }
-                    joints.push(joint);
-                    joint_fields.push(JointField::Urdf(format!(
-                        "robot[{r}].urdf: {urdf}: joint '{}'",
-                        imp.robot.joint_order[j]
-                    )));
-                }
-                q0.extend_from_slice(&imp.robot.initial_q);
-                written.extend_from_slice(&imp.robot.initial_written);
-                match &robot.base {
-                    None => index(imp.robot.base),
-                    Some(b) => match imp.robot.links.get(b) {
-                        Some(place) => index(place.body),
-                        None => bodies.iter().position(|x| x.name == *b).ok_or_else(|| {
-                            FieldError::new(
-                                format!("robot[{r}].base"),
-                                format!("unknown body '{b}' (nor a link of {urdf})"),
-                            )
-                        })?,
-                    },
-                }
-            }
+            None => link_joints(
+                r,
+                robot,
+                &o.name,
+                first_body[r],
+                &bodies,
+                &body_fields,
+                &mut js,
+            )?,
+            Some(imp) => urdf_joints(r, robot, imp, first_body[r], &bodies, &mut js)?,
         };
         robots.push(Robot {
             name: robot.name.clone(),
-            joints: (first_joint..joints.len()).collect(),
+            joints: (first_joint..js.joints.len()).collect(),
             base,
         });
         delays.push(
@@ -733,6 +658,12 @@ pub(crate) fn build(
                 .unwrap_or(raw.controller.communication_delay),
         );
     }
+    let Joints {
+        fields: joint_fields,
+        joints,
+        q0,
+        written,
+    } = js;
     let field_of = |e: ModelError| -> FieldError {
         let (element, urdf) = match &e.at {
             At::Body { index, .. } => (body_fields[*index].clone(), false),
@@ -764,6 +695,156 @@ pub(crate) fn build(
     one_grasp_per_robot(&system, &initial, &urdf_files, &raw.robots)?;
     let space = validate_task(&raw.task, &system)?;
     let control = control_config(&raw, &system, space, delays)?;
+    let (plants, agreement_target) = plant_settings(&raw, &field_of)?;
+    let samples = run_samples(&raw.task, control.period)?;
+    delays_act(&control, samples)?;
+    Ok(Scenario {
+        name: raw.name,
+        description: raw.description,
+        system,
+        initial,
+        initial_written: written,
+        control,
+        plants,
+        agreement_target,
+        samples,
+        source,
+        origin: origin.to_path_buf(),
+        files: imports.into_iter().flatten().map(|i| i.file).collect(),
+        limits: raw
+            .robots
+            .iter()
+            .map(|r| r.limits.unwrap_or_default())
+            .collect(),
+        warnings,
+        recipe: Default::default(),
+    })
+}
+
+/// The joints of the robots as built, with the file's name for each joint and each robot's
+/// initial coordinates (as the model takes them, and as written).
+#[derive(Default)]
+struct Joints {
+    fields: Vec<JointField>,
+    joints: Vec<Joint>,
+    q0: Vec<f64>,
+    written: Vec<f64>,
+}
+
+/// The joints of robot `r`, written link by link, whose first body is `first_body` (the
+/// object is `object`): each link's joint to its parent, found by name among `bodies`; the
+/// robot's base body.
+fn link_joints(
+    r: usize,
+    robot: &RawRobot,
+    object: &str,
+    first_body: usize,
+    bodies: &[Body],
+    body_fields: &[String],
+    js: &mut Joints,
+) -> Result<usize, FieldError> {
+    let mut body = first_body;
+    for (l, link) in robot.links.iter().enumerate() {
+        let field = body_fields[body].clone();
+        let parent_name = match (&link.parent, l) {
+            (Some(p), _) => p.clone(),
+            (None, 0) => object.to_string(),
+            (None, _) => robot.links[l - 1].name.clone(),
+        };
+        let parent = bodies
+            .iter()
+            .position(|b| b.name == parent_name)
+            .ok_or_else(|| {
+                FieldError::new(
+                    format!("{field}.parent"),
+                    format!("unknown parent body '{parent_name}'"),
+                )
+            })?;
+        length(&link.position, &format!("{field}.position"))?;
+        length(&link.child_position, &format!("{field}.child_position"))?;
+        finite(&link.rpy_deg, &format!("{field}.rpy_deg"))?;
+        finite(&link.child_rpy_deg, &format!("{field}.child_rpy_deg"))?;
+        let axis = unit_axis(link.axis, &format!("{field}.axis"))?;
+        let (q, w) = initial_coordinate(link, &field)?;
+        js.q0.push(q);
+        js.written.push(w);
+        js.joints.push(Joint {
+            name: format!("{}/joint{}", robot.name, l + 1),
+            kind: link.joint,
+            parent,
+            child: body,
+            parent_frame: iso(link.position, link.rpy_deg),
+            child_frame: iso(link.child_position, link.child_rpy_deg),
+            axis,
+            limits: Default::default(),
+        });
+        js.fields.push(JointField::Link(field));
+        body += 1;
+    }
+    let base = match &robot.base {
+        None => body - 1,
+        Some(b) => bodies.iter().position(|x| x.name == *b).ok_or_else(|| {
+            FieldError::new(format!("robot[{r}].base"), format!("unknown body '{b}'"))
+        })?,
+    };
+    Ok(base)
+}
+
+/// The joints of URDF robot `r` as imported, its bodies from `first_body` on (import body 0 is
+/// the object, its grasp links merged), the joints on the object placed by the grasp pose; the
+/// robot's base body.
+fn urdf_joints(
+    r: usize,
+    robot: &RawRobot,
+    imp: &UrdfRobot,
+    first_body: usize,
+    bodies: &[Body],
+    js: &mut Joints,
+) -> Result<usize, FieldError> {
+    // Import body b > 0 is system body offset + b; import body 0 is the object.
+    let offset = first_body - 1;
+    let index = |b: usize| if b == 0 { 0 } else { offset + b };
+    let urdf = imp.file.display();
+    for (j, joint) in imp.robot.joints.iter().enumerate() {
+        let mut joint = joint.clone();
+        if joint.parent == 0 {
+            joint.parent_frame = imp.grasp * joint.parent_frame;
+        }
+        joint.parent = index(joint.parent);
+        joint.child = index(joint.child);
+        if robot.limits == Some(super::LimitsPolicy::Ignore) {
+            joint.limits = Default::default();
+        }
+        js.joints.push(joint);
+        js.fields.push(JointField::Urdf(format!(
+            "robot[{r}].urdf: {urdf}: joint '{}'",
+            imp.robot.joint_order[j]
+        )));
+    }
+    js.q0.extend_from_slice(&imp.robot.initial_q);
+    js.written.extend_from_slice(&imp.robot.initial_written);
+    let base = match &robot.base {
+        None => index(imp.robot.base),
+        Some(b) => match imp.robot.links.get(b) {
+            Some(place) => index(place.body),
+            None => bodies.iter().position(|x| x.name == *b).ok_or_else(|| {
+                FieldError::new(
+                    format!("robot[{r}].base"),
+                    format!("unknown body '{b}' (nor a link of {urdf})"),
+                )
+            })?,
+        },
+    };
+    Ok(base)
+}
+
+/// The plants' settings and the agreement target, each checked: counts or `"auto"` within
+/// 1..=[`MAX_SUBSTEPS`], the engines' own rules (`field_of` names their fields), the target
+/// within 1e-13..=1.
+fn plant_settings(
+    raw: &RawScenario,
+    field_of: &impl Fn(ModelError) -> FieldError,
+) -> Result<(PlantSettings, f64), FieldError> {
     // `"auto"` keeps the default count: the one a plant not sized by its step runs at.
     let count = |s: RawSubsteps, default: usize| match s {
         RawSubsteps::Count(n) => (n, false),
@@ -813,7 +894,21 @@ pub(crate) fn build(
             ));
         }
     }
-    let samples = run_samples(&raw.task, control.period)?;
+    Ok((
+        PlantSettings {
+            analytic: AnalyticSettings {
+                substeps: raw.analytic.substeps,
+            },
+            engine,
+            mujoco,
+        },
+        t,
+    ))
+}
+
+/// Refuses a delay that is not shorter than the run of `samples` samples: no command of the
+/// controller would ever act.
+fn delays_act(control: &ControlConfig, samples: usize) -> Result<(), FieldError> {
     let longest = control
         .communication_delays
         .iter()
@@ -835,33 +930,7 @@ pub(crate) fn build(
             ),
         ));
     }
-    Ok(Scenario {
-        name: raw.name,
-        description: raw.description,
-        system,
-        initial,
-        initial_written: written,
-        control,
-        plants: PlantSettings {
-            analytic: AnalyticSettings {
-                substeps: raw.analytic.substeps,
-            },
-            engine,
-            mujoco,
-        },
-        agreement_target: raw.engine.target,
-        samples,
-        source,
-        origin: origin.to_path_buf(),
-        files: imports.into_iter().flatten().map(|i| i.file).collect(),
-        limits: raw
-            .robots
-            .iter()
-            .map(|r| r.limits.unwrap_or_default())
-            .collect(),
-        warnings,
-        recipe: Default::default(),
-    })
+    Ok(())
 }
 
 /// The number of samples of the run (quintic plus hold), within [`MAX_SAMPLES`].
