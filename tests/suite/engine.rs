@@ -53,6 +53,19 @@ fn ror_multibody() -> &'static (Scenario, Vec<Trajectory>) {
     })
 }
 
+/// R-O-R closed loop on the analytic and multibody plants, the multibody at `substeps`.
+fn ror_closed_loop_at(substeps: usize) -> (Scenario, freefloat::run::Job) {
+    let sc = preset("ror", &[&format!("engine.substeps={substeps}")]);
+    let job = freefloat::run::run_job(
+        &sc,
+        &[&freefloat::plant::rapier::MULTIBODY],
+        freefloat::run::Mode::ClosedLoop,
+        |_, _| Ok(()),
+    )
+    .unwrap();
+    (sc, job)
+}
+
 #[test]
 fn engine_mass_properties_equal_the_model() {
     for sc in [preset("ror", &[]), spatial()] {
@@ -247,14 +260,7 @@ fn engine_momentum_drift_is_its_own_first_order_step_error_on_ror() {
         ]
     };
     let m = sc.plants.engine.substeps;
-    let fine = preset("ror", &[&format!("engine.substeps={}", 2 * m)]);
-    let t_fine = freefloat::run::run_job(
-        &fine,
-        &[&freefloat::plant::rapier::MULTIBODY],
-        freefloat::run::Mode::ClosedLoop,
-        |_, _| Ok(()),
-    )
-    .unwrap();
+    let (fine, t_fine) = ror_closed_loop_at(2 * m);
     let (coarse, halved) = (drifts(sc, &t[1]), drifts(&fine, &t_fine.trajectories[1]));
     for (i, name) in ["linear", "angular"].iter().enumerate() {
         let (d, d2) = (coarse[i], halved[i]);
@@ -621,14 +627,7 @@ fn the_study_recommends_the_substeps_the_closed_loop_search_found() {
         "recommended {n}, closed-loop search 33"
     );
     let closed = |substeps: usize| {
-        let sc = preset("ror", &[&format!("engine.substeps={substeps}")]);
-        let t = freefloat::run::run_job(
-            &sc,
-            &[&freefloat::plant::rapier::MULTIBODY],
-            freefloat::run::Mode::ClosedLoop,
-            |_, _| Ok(()),
-        )
-        .unwrap();
+        let (sc, t) = ror_closed_loop_at(substeps);
         let f = figures(&sc, &t.trajectories[0], &t.trajectories[1]);
         (
             f.value(FigureId::GjmPredictionErrorMedian),

@@ -6,15 +6,13 @@
 //! For each: the momentum identity, root invariance, and the engine agreeing with the GJM
 //! within a bound that scales with the substep.
 
-use crate::support::{random_system, Rng};
+use crate::support::{momentum_residual, random_system, Rng};
 use freefloat::algorithms::gjm::{
     conventional_object_map, object_map, predicted_object_twist, GjmWorkspace,
 };
-use freefloat::algorithms::kinematics::{body_twists, Kinematics};
-use freefloat::algorithms::momentum::{momentum_scale, system_com, total_momentum};
+use freefloat::algorithms::kinematics::Kinematics;
 use freefloat::plant::{rapier::MultibodyPlant, Plant};
 use freefloat::scenario::Scenario;
-use freefloat::state::Twist;
 use proptest::prelude::*;
 use proptest::test_runner::{Config, TestRunner};
 
@@ -45,12 +43,7 @@ fn random_trees_satisfy_the_momentum_identity_and_root_invariance() {
                 let kin = Kinematics::of(sys, &sc.initial);
                 let map = object_map(sys, &kin, &mut ws).unwrap();
                 let qdot = Rng::new(seed ^ 1).dvector(sys.dof(), 1.0);
-                let tw = &map * &qdot;
-                let twists = body_twists(sys, &kin, &Twist::from_slice(tw.as_slice()), &qdot);
-                let m = total_momentum(sys, &kin, &twists);
-                let (sl, sa) = momentum_scale(sys, &kin, &twists);
-                let rg = system_com(sys, &kin).norm();
-                let rel = (m.linear.norm() / sl).max(m.angular.norm() / (sa + rg * sl));
+                let rel = momentum_residual(sys, &kin, &map, &qdot);
                 // Same round-off argument as the invariants module, over up to 29 bodies.
                 prop_assert!(rel < 1e-11, "momentum residual {rel:.3e}\n{text}");
                 for robot in &sys.robots {

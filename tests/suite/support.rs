@@ -358,25 +358,13 @@ pub fn chain(n: usize) -> impl Strategy<Value = Vec<RandomLink>> {
     })
 }
 
-/// Systems of `robots` robots, each a chain of `links` links (the count drawn per robot).
+/// Systems of `robots` robots, each a chain of `links` links (the count drawn per robot; a
+/// failure shrinks the counts too).
 pub fn random_system(
     robots: std::ops::RangeInclusive<usize>,
     links: std::ops::RangeInclusive<usize>,
 ) -> impl Strategy<Value = RandomSystem> {
-    (
-        body(200.0..2000.0, [0.5..2.5, 0.5..2.0, 0.5..2.0]),
-        v3(0.1),
-        v3(180.0),
-        prop::collection::vec(links.prop_flat_map(chain), robots),
-    )
-        .prop_map(
-            |(object, object_com, object_rpy_deg, robots)| RandomSystem {
-                object,
-                object_com,
-                object_rpy_deg,
-                robots,
-            },
-        )
+    prop::collection::vec(links, robots).prop_flat_map(|chains| random_system_of(&chains))
 }
 
 impl RandomSystem {
@@ -469,6 +457,31 @@ pub fn draw<S: Strategy>(strategy: S, seed: u64) -> S::Value {
         .new_tree(&mut runner)
         .expect("a value of the strategy")
         .current()
+}
+
+/// The total momentum of `sys` at the kinematics `kin` when the joints move at `qdot` and the
+/// object as the object map `map` says (`map * qdot`, Eq. 5), relative to the motion's scale:
+/// the larger of `|P| / P_scale` and `|L| / (L_scale + |r_g| P_scale)`, zero but for round-off
+/// when the map conserves momentum.
+pub fn momentum_residual(
+    sys: &freefloat::model::System,
+    kin: &freefloat::algorithms::kinematics::Kinematics,
+    map: &nalgebra::Matrix6xX<f64>,
+    qdot: &DVector<f64>,
+) -> f64 {
+    use freefloat::algorithms::kinematics::body_twists;
+    use freefloat::algorithms::momentum::{momentum_scale, system_com, total_momentum};
+    let tw = map * qdot;
+    let twists = body_twists(
+        sys,
+        kin,
+        &freefloat::state::Twist::from_slice(tw.as_slice()),
+        qdot,
+    );
+    let m = total_momentum(sys, kin, &twists);
+    let (sl, sa) = momentum_scale(sys, kin, &twists);
+    let rg = system_com(sys, kin).norm();
+    (m.linear.norm() / sl).max(m.angular.norm() / (sa + rg * sl))
 }
 
 /// The largest change of the total momentum across the rate steps `steps` of `plant` (its

@@ -17,8 +17,8 @@
 
 use crate::support::{self, freefloat, Rng};
 use freefloat::algorithms::gjm::{conventional_object_map, object_map, GjmWorkspace};
-use freefloat::algorithms::kinematics::{body_twists, Kinematics};
-use freefloat::algorithms::momentum::{momentum_scale, system_com, total_momentum};
+use freefloat::algorithms::kinematics::Kinematics;
+use freefloat::algorithms::momentum::{momentum_scale, system_com};
 use freefloat::analysis::analyze_job;
 use freefloat::control::Controller;
 use freefloat::model::{Shape, System};
@@ -722,12 +722,7 @@ fn momentum_identity_and_root_invariance_hold_on_the_shipped_arms() {
             let kin = Kinematics::of(sys, &state);
             let map = object_map(sys, &kin, &mut ws).unwrap();
             let qdot = rng.dvector(sys.dof(), 0.1);
-            let tw = &map * &qdot;
-            let twists = body_twists(sys, &kin, &Twist::from_slice(tw.as_slice()), &qdot);
-            let m = total_momentum(sys, &kin, &twists);
-            let (sl, sa) = momentum_scale(sys, &kin, &twists);
-            let rg = system_com(sys, &kin).norm();
-            let rel = (m.linear.norm() / sl).max(m.angular.norm() / (sa + rg * sl));
+            let rel = crate::support::momentum_residual(sys, &kin, &map, &qdot);
             worst_m = worst_m.max(rel);
             assert!(rel < 1e-12, "{scenario}: momentum residual {rel:.2e}");
             for robot in &sys.robots {
