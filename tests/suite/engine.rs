@@ -53,16 +53,21 @@ fn ror_multibody() -> &'static (Scenario, Vec<Trajectory>) {
     })
 }
 
-/// R-O-R closed loop on the analytic and multibody plants, the multibody at `substeps`.
-fn ror_closed_loop_at(substeps: usize) -> (Scenario, freefloat::run::Job) {
-    let sc = preset("ror", &[&format!("engine.substeps={substeps}")]);
-    let job = freefloat::run::run_job(
-        &sc,
+/// `sc` closed loop on the analytic and multibody plants.
+fn multibody_job(sc: &Scenario) -> freefloat::run::Job {
+    freefloat::run::run_job(
+        sc,
         &[&freefloat::plant::rapier::MULTIBODY],
         freefloat::run::Mode::ClosedLoop,
         |_, _| Ok(()),
     )
-    .unwrap();
+    .unwrap()
+}
+
+/// R-O-R closed loop on the analytic and multibody plants, the multibody at `substeps`.
+fn ror_closed_loop_at(substeps: usize) -> (Scenario, freefloat::run::Job) {
+    let sc = preset("ror", &[&format!("engine.substeps={substeps}")]);
+    let job = multibody_job(&sc);
     (sc, job)
 }
 
@@ -696,13 +701,7 @@ fn a_plant_beyond_the_model_limits_stops_as_diverged() {
 #[test]
 fn the_mass_matrix_jstar_is_the_gjm_and_sees_a_wrong_model() {
     let sc = crate::support::preset("validation/scenarios/spatial.toml", &[]);
-    let job = freefloat::run::run_job(
-        &sc,
-        &[&freefloat::plant::rapier::MULTIBODY],
-        freefloat::run::Mode::ClosedLoop,
-        |_, _| Ok(()),
-    )
-    .unwrap();
+    let job = multibody_job(&sc);
     let a = freefloat::analysis::analyze_job(&sc, &job);
     let e = a[1].figures.value(FigureId::ModelJacobianErrorMax);
     println!("spatial: multibody's mass-matrix J* against the GJM over the run: {e:.3e}");
