@@ -91,18 +91,24 @@ pub struct Rgba {
 /// The desired course (the SVG plots' "desired" curves): a neutral dark grey.
 pub const DESIRED: Rgb = Rgb::bytes(0x4d, 0x4d, 0x4d);
 
-/// Fill of the desired-pose ghost in the scene: the neutral grey, translucent, so the object
-/// shows through it.
+/// Fill of the desired-pose ghost in the scene: Tol's "bright" yellow, a hue no plant has,
+/// translucent, so the object shows through it and the desired pose stands out from every
+/// copy.
 pub const GHOST_FILL: Rgba = Rgba {
-    rgb: Rgb::bytes(0x80, 0x80, 0x80),
-    a: 0.22,
+    rgb: Rgb::bytes(0xcc, 0xbb, 0x44),
+    a: 0.45,
 };
 
-/// Edges of the desired-pose ghost (line primitives along every box edge).
+/// Edges of the desired-pose ghost (line primitives along every box edge): black, opaque,
+/// drawn thicker than the copies' edges.
 pub const GHOST_EDGE: Rgba = Rgba {
-    rgb: Rgb::bytes(0x26, 0x26, 0x26),
-    a: 0.9,
+    rgb: Rgb::bytes(0x00, 0x00, 0x00),
+    a: 1.0,
 };
+
+/// Opacity of an engine's copy drawn overlaid on the reference (`run --overlay`): a
+/// translucent shell, so the reference and every other copy show through it.
+pub const OVERLAY_ALPHA: f64 = 0.3;
 
 /// Text of the scene's labels when a plant's own colour would be too light to read.
 pub const TEXT: Rgb = Rgb::bytes(0x1a, 0x1a, 0x1a);

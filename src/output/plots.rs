@@ -70,12 +70,12 @@ struct Style {
 }
 
 impl Style {
-    fn reference(color: Rgb) -> Style {
+    fn reference(color: Rgb, dashed: bool) -> Style {
         Style {
             color,
             width: REFERENCE_WIDTH,
             opacity: REFERENCE_OPACITY,
-            dashed: false,
+            dashed,
         }
     }
 
@@ -117,7 +117,7 @@ struct Panel {
 /// The style of trajectory `i`'s curve: the reference (first) wide beneath, the engines on top.
 fn plant_style(i: usize, t: &Trajectory, dashed: bool) -> Style {
     if i == 0 {
-        Style::reference(palette::color(t.plant))
+        Style::reference(palette::color(t.plant), dashed)
     } else {
         Style::engine(palette::color(t.plant), dashed)
     }
@@ -148,7 +148,8 @@ fn differences(all: &[Vec<(f64, f64)>], scale: f64) -> Vec<Vec<(f64, f64)>> {
 /// Writes the paper-equivalent plots of `trajs` to `paths` (as [`plot_names`] orders them):
 /// the object's attitude (Figs. 3/5), the interest point's displacement (Figs. 3/5) and the
 /// tracking error (Figs. 4/6), each followed by panels of every engine's difference to the
-/// first trajectory (the reference), one engine per panel so each has its own scale.
+/// first trajectory (the reference), one engine per panel so each has its own scale (and its
+/// own unit, the one that fits the difference's size).
 pub fn write_plots(
     paths: &[PathBuf; 3],
     name: &str,
@@ -160,8 +161,53 @@ pub fn write_plots(
         .filter_map(|t| t.samples.last().map(|s| s.t))
         .fold(0.0, f64::max)
         .max(1e-9);
+    attitude_figure(&paths[0], name, trajs, t_end)?;
+    position_figure(&paths[1], name, trajs, t_end)?;
+    error_figure(&paths[2], name, space, trajs, t_end)
+}
 
-    // Attitude, about the axis of the whole commanded rotation.
+/// Units of a length difference, largest first: (name, metres per unit).
+const LENGTH_UNITS: &[(&str, f64)] = &[("m", 1.0), ("mm", 1e-3), ("µm", 1e-6), ("nm", 1e-9)];
+/// Units of an angle difference, largest first: (name, degrees per unit).
+const ANGLE_UNITS: &[(&str, f64)] = &[("deg", 1.0), ("mdeg", 1e-3), ("µdeg", 1e-6)];
+
+/// The difference curves `curves` (values in the base unit of `units`) rescaled to the
+/// largest unit in which their largest magnitude is at least 1 (the smallest unit when they
+/// are smaller still, the base unit when all are zero), and that unit's name.
+fn in_fitting_unit(
+    mut curves: Vec<Curve>,
+    units: &[(&'static str, f64)],
+) -> (Vec<Curve>, &'static str) {
+    let peak = curves
+        .iter()
+        .flat_map(|c| c.points.iter().map(|p| p.1.abs()))
+        .filter(|v| v.is_finite())
+        .fold(0.0, f64::max);
+    let (unit, per) = units
+        .iter()
+        .copied()
+        .find(|&(_, per)| peak >= per)
+        .unwrap_or(if peak > 0.0 {
+            units[units.len() - 1]
+        } else {
+            units[0]
+        });
+    for c in &mut curves {
+        for p in &mut c.points {
+            p.1 /= per;
+        }
+    }
+    (curves, unit)
+}
+
+/// The object's attitude about the axis of the whole commanded rotation (Figs. 3/5), and each
+/// engine's difference to the reference.
+fn attitude_figure(
+    path: &Path,
+    name: &str,
+    trajs: &[Trajectory],
+    t_end: f64,
+) -> Result<(), PlotError> {
     let start = trajs[0].samples[0].actual.attitude;
     let axis = trajs[0]
         .samples
@@ -194,19 +240,28 @@ pub fn write_plots(
         .into_iter()
         .enumerate()
     {
+        let (curves, unit) = in_fitting_unit(vec![c], ANGLE_UNITS);
         panels.push(Panel {
-            ylabel: format!("{} - {} [deg]", trajs[j + 1].name(), trajs[0].name()),
-            curves: vec![c],
+            ylabel: format!("{} - {} [{unit}]", trajs[j + 1].name(), trajs[0].name()),
+            curves,
         });
     }
     line_plot(
-        &paths[0],
+        path,
         &format!("{name}: object attitude (Figs. 3/5)"),
         t_end,
         &panels,
-    )?;
+    )
+}
 
-    // Position of the interest point relative to its start [mm]; differences [µm].
+/// The interest point's displacement from its start [mm] (Figs. 3/5), and each engine's
+/// difference to the reference.
+fn position_figure(
+    path: &Path,
+    name: &str,
+    trajs: &[Trajectory],
+    t_end: f64,
+) -> Result<(), PlotError> {
     let p0 = trajs[0].samples[0].actual.position;
     let mut panels = Vec::new();
     let mut diffs: Vec<Vec<Curve>> = (1..trajs.len()).map(|_| Vec::new()).collect();
@@ -226,25 +281,36 @@ pub fn write_plots(
             ylabel: format!("{label} [mm]"),
             curves,
         });
-        let d = difference_curves(trajs, &differences(&pos, 1e3), label, axis == 1);
+        // Differences in metres, then in the unit that fits them.
+        let d = difference_curves(trajs, &differences(&pos, 1e-3), label, axis == 1);
         for (engine, c) in diffs.iter_mut().zip(d) {
             engine.push(c);
         }
     }
     for (j, curves) in diffs.into_iter().enumerate() {
+        let (curves, unit) = in_fitting_unit(curves, LENGTH_UNITS);
         panels.push(Panel {
-            ylabel: format!("{} - {} [µm]", trajs[j + 1].name(), trajs[0].name()),
+            ylabel: format!("{} - {} [{unit}]", trajs[j + 1].name(), trajs[0].name()),
             curves,
         });
     }
     line_plot(
-        &paths[1],
+        path,
         &format!("{name}: interest point displacement (Figs. 3/5)"),
         t_end,
         &panels,
-    )?;
+    )
+}
 
-    // Tracking error: position components [mm] (e_x solid, e_y dashed), attitude [deg].
+/// The tracking error (Figs. 4/6): position components [mm] (e_x solid, e_y dashed), attitude
+/// [deg], and each engine's differences to the reference.
+fn error_figure(
+    path: &Path,
+    name: &str,
+    space: TaskSpace,
+    trajs: &[Trajectory],
+    t_end: f64,
+) -> Result<(), PlotError> {
     let (ix, iy, it) = space.xy_theta();
     let ex = series(trajs, &|s| s.error[ix] * 1e3);
     let ey = series(trajs, &|s| s.error[iy] * 1e3);
@@ -261,27 +327,28 @@ pub fn write_plots(
             curves: plant_curves(trajs, &eth, "e_theta", false),
         },
     ];
-    let dx = difference_curves(trajs, &differences(&ex, 1e3), "e_x", false);
-    let dy = difference_curves(trajs, &differences(&ey, 1e3), "e_y", true);
+    let dx = difference_curves(trajs, &differences(&ex, 1e-3), "e_x", false);
+    let dy = difference_curves(trajs, &differences(&ey, 1e-3), "e_y", true);
     let dth = difference_curves(trajs, &differences(&eth, 1.0), "e_theta", false);
     for (j, ((x, y), th)) in dx.into_iter().zip(dy).zip(dth).enumerate() {
         let (engine, reference) = (trajs[j + 1].name(), trajs[0].name());
+        let (xy, unit) = in_fitting_unit(vec![x, y], LENGTH_UNITS);
         panels.push(Panel {
-            ylabel: format!("{engine} - {reference} [µm]"),
-            curves: vec![x, y],
+            ylabel: format!("{engine} - {reference} [{unit}]"),
+            curves: xy,
         });
+        let (th, unit) = in_fitting_unit(vec![th], ANGLE_UNITS);
         panels.push(Panel {
-            ylabel: format!("{engine} - {reference} [deg]"),
-            curves: vec![th],
+            ylabel: format!("{engine} - {reference} [{unit}]"),
+            curves: th,
         });
     }
     line_plot(
-        &paths[2],
+        path,
         &format!("{name}: tracking error e(k) = x_d - x (Figs. 4/6)"),
         t_end,
         &panels,
-    )?;
-    Ok(())
+    )
 }
 
 /// One curve per trajectory, labelled `<plant> <what>`.
@@ -325,18 +392,40 @@ fn font(size: f64) -> TextStyle<'static> {
     (FONT_FAMILY, size).into_font().color(&BLACK)
 }
 
-/// Tick labels that stay short whatever the magnitude: plain from 1e-3 to 1e5, scientific
-/// outside.
-fn tick(v: &f64) -> String {
-    let a = v.abs();
-    // A tick at zero arrives as a rounding residue (1e-18): no plotted figure is that small.
-    if a < 1e-12 {
-        "0".into()
-    } else if !(1e-3..1e5).contains(&a) {
-        format!("{v:.1e}")
+/// The one tick formatter of every plot, for an axis from `lo` to `hi` (`log`: a log
+/// scale): one notation per axis, chosen from its range, so that no axis shows `0.001` beside
+/// `5.0e-4`. Plain decimals (as many as the tick step needs, trailing zeros dropped) when every
+/// tick lies within 1e-3..1e5 in magnitude, scientific with one decimal (`5.0e-4`) otherwise;
+/// zero is `0` in both.
+fn axis_ticks(lo: f64, hi: f64, log: bool) -> impl Fn(&f64) -> String {
+    let largest = lo.abs().max(hi.abs());
+    // The smallest non-zero tick: about a tenth of the span on a linear axis, the low end on
+    // a log one.
+    let smallest = if log {
+        lo.abs()
     } else {
-        let s = format!("{v:.6}");
-        s.trim_end_matches('0').trim_end_matches('.').to_string()
+        (hi - lo).abs() / 10.0
+    };
+    let plain = largest < 1e5 && smallest >= 1e-3 * (1.0 - 1e-9);
+    let decimals = if smallest > 0.0 {
+        ((-smallest.log10()).ceil().max(0.0) as usize + 1).min(12)
+    } else {
+        0
+    };
+    move |v: &f64| {
+        // A tick at zero arrives as a rounding residue (1e-18): no axis step is that small.
+        if v.abs() < 1e-12 * largest.max(1e-300) || *v == 0.0 {
+            "0".into()
+        } else if plain {
+            let s = format!("{v:.decimals$}");
+            if s.contains('.') {
+                s.trim_end_matches('0').trim_end_matches('.').to_string()
+            } else {
+                s
+            }
+        } else {
+            format!("{v:.1e}")
+        }
     }
 }
 
@@ -389,8 +478,8 @@ fn draw_panel(area: &Area, panel: &Panel, t_end: f64) -> DrawResult {
         .y_desc(panel.ylabel.as_str())
         .label_style(font(12.0))
         .axis_desc_style(font(13.0))
-        .y_label_formatter(&tick)
-        .x_label_formatter(&tick)
+        .y_label_formatter(&axis_ticks(lo - pad, hi + pad, false))
+        .x_label_formatter(&axis_ticks(0.0, t_end, false))
         .draw()?;
     for c in &panel.curves {
         let s = c.style.shape();
@@ -470,34 +559,6 @@ fn runs<P: Copy>(pts: &[P], y: impl Fn(&P) -> f64, log: bool) -> Vec<Vec<P>> {
     }
     out.retain(|r| !r.is_empty());
     out
-}
-
-/// A sweep plot's tick label: whole numbers without a fraction, others with at most 4 significant digits,
-/// trailing zeros dropped (`6e-4`, `2.5e-5`, `0.125`).
-fn sweep_tick(v: f64) -> String {
-    let trim = |s: String| -> String {
-        match s.split_once('e') {
-            Some((m, e)) if m.contains('.') => {
-                format!("{}e{e}", m.trim_end_matches('0').trim_end_matches('.'))
-            }
-            None if s.contains('.') => s.trim_end_matches('0').trim_end_matches('.').into(),
-            _ => s,
-        }
-    };
-    let a = v.abs();
-    if v == 0.0 {
-        "0".into()
-    } else if v.fract() == 0.0 && a < 1e6 {
-        format!("{v:.0}")
-    } else if (1e-3..1e5).contains(&a) {
-        trim(format!(
-            "{:.*}",
-            (3 - a.log10().floor() as i32).max(0) as usize,
-            v
-        ))
-    } else {
-        trim(format!("{v:.3e}"))
-    }
 }
 
 /// A sweep plot: `series` against the swept field, the y axis logarithmic when `log_y`;
@@ -592,14 +653,17 @@ pub fn sweep_plot(
         .margin_top(if note.is_empty() { 15 } else { 25 })
         .x_label_area_size(45)
         .y_label_area_size(90);
-    let labels = AxisLabels {
+    let mut labels = AxisLabels {
         x_count: x_labels,
         x_desc,
         y_desc,
+        x_range: (x_lo, x_hi),
+        y_range: (lo, hi),
     };
     if log_y {
         // A twentieth of the span in decades beyond the extremes.
         let pad = (hi / lo).max(10.0).powf(0.05);
+        labels.y_range = (lo / pad, hi * pad);
         let mut chart = chart
             .build_cartesian_2d(x_lo..x_hi, ((lo / pad)..(hi * pad)).log_scale())
             .map_err(|x| e(&x))?;
@@ -608,6 +672,7 @@ pub fn sweep_plot(
         let pad = ((hi - lo) * 0.08)
             .max(1e-9 * hi.abs().max(lo.abs()))
             .max(1e-300);
+        labels.y_range = (lo - pad, hi + pad);
         let mut chart = chart
             .build_cartesian_2d(x_lo..x_hi, (lo - pad)..(hi + pad))
             .map_err(|x| e(&x))?;
@@ -617,12 +682,14 @@ pub fn sweep_plot(
     Ok(())
 }
 
-/// The bands, lines and points of a sweep plot, on either kind of y axis.
-/// The axis labels of a sweep plot: how many x ticks, and the axes' descriptions.
+/// The axis labels of a sweep plot: how many x ticks, the axes' descriptions and ranges (for
+/// [`axis_ticks`]).
 struct AxisLabels<'a> {
     x_count: usize,
     x_desc: &'a str,
     y_desc: &'a str,
+    x_range: (f64, f64),
+    y_range: (f64, f64),
 }
 
 /// A sweep plot's chart on either y scale: the mesh with its labels, the series, the legend.
@@ -646,8 +713,8 @@ where
         .x_labels(labels.x_count)
         .x_desc(labels.x_desc)
         .y_desc(labels.y_desc)
-        .x_label_formatter(&|v| sweep_tick(*v))
-        .y_label_formatter(&|v| sweep_tick(*v))
+        .x_label_formatter(&axis_ticks(labels.x_range.0, labels.x_range.1, false))
+        .y_label_formatter(&axis_ticks(labels.y_range.0, labels.y_range.1, log))
         .draw()?;
     draw_sweep_series(chart, series, log)?;
     chart
@@ -708,7 +775,12 @@ where
                 continue;
             }
             let anno = if dashed {
-                chart.draw_series(DashedLineSeries::new(run.iter().copied(), 8, 5, style))?
+                chart.draw_series(DashedLineSeries::new(
+                    run.iter().copied(),
+                    DASH.0,
+                    DASH.1,
+                    style,
+                ))?
             } else {
                 chart.draw_series(LineSeries::new(run.iter().copied(), style))?
             };

@@ -33,6 +33,15 @@ fn short() -> Scenario {
     )
 }
 
+/// The phase of a plot channel of the two-source logs here (`None` for a full-rate channel).
+fn plot_phase(topic: &str) -> Option<usize> {
+    match topic {
+        "/analytic/state/plot" => Some(0),
+        "/multibody/state/plot" | log::METRICS_PLOT_TOPIC => Some(log::PLOT_STRIDE / 2),
+        _ => None,
+    }
+}
+
 fn entries(dir: &Path) -> Vec<String> {
     let mut v: Vec<String> = std::fs::read_dir(dir)
         .expect("read scratch folder")
@@ -129,6 +138,9 @@ fn round_trip_reads_back_exactly() {
         ("/multibody/scene", "foxglove.SceneUpdate"),
         ("/multibody/state", STATE_SCHEMA),
         (METRICS_TOPIC, METRICS_SCHEMA),
+        ("/analytic/state/plot", STATE_SCHEMA),
+        ("/multibody/state/plot", STATE_SCHEMA),
+        (log::METRICS_PLOT_TOPIC, METRICS_SCHEMA),
     ]
     .into_iter()
     .collect();
@@ -151,7 +163,19 @@ fn round_trip_reads_back_exactly() {
         );
         let count = stats.channel_message_counts[&c.id];
         println!("  {:<18} {:<32} {count} messages", c.topic, schema.name);
-        assert_eq!(count as usize, n, "one message per sample on {}", c.topic);
+        // The plot channels: every PLOT_STRIDE-th sample, from their source's phase (the
+        // analytic 0, the multibody, and the comparison with it, PLOT_STRIDE / 2).
+        let phase = plot_phase(&c.topic);
+        match phase {
+            Some(p) => assert_eq!(
+                count as usize,
+                (p..n).step_by(log::PLOT_STRIDE).count(),
+                "every {}th sample on {}",
+                log::PLOT_STRIDE,
+                c.topic
+            ),
+            None => assert_eq!(count as usize, n, "one message per sample on {}", c.topic),
+        }
         found.insert(c.topic.clone());
     }
     assert_eq!(found.len(), expected.len(), "all channels present");
@@ -163,6 +187,16 @@ fn round_trip_reads_back_exactly() {
     for m in mcap::MessageStream::new(&buf).expect("message stream") {
         let m = m.expect("message");
         let k = per_topic.entry(m.channel.topic.clone()).or_default();
+        if let Some(p) = plot_phase(&m.channel.topic) {
+            assert_eq!(
+                m.log_time,
+                t_ns(p + *k * log::PLOT_STRIDE, period),
+                "log time of {} #{k}",
+                m.channel.topic
+            );
+            *k += 1;
+            continue;
+        }
         assert_eq!(
             m.log_time,
             t_ns(*k, period),
@@ -265,7 +299,9 @@ fn round_trip_reads_back_exactly() {
         "largest scene box (body, desired ghost) pose difference {worst_scene:e} (bound 1e-12)"
     );
     assert!(worst_scene <= 1e-12);
-    assert!(per_topic.values().all(|&c| c == n));
+    assert!(per_topic
+        .iter()
+        .all(|(topic, &c)| plot_phase(topic).is_some() || c == n));
 
     // Metadata and attachments.
     assert_eq!(summary.metadata_indexes.len(), 1);

@@ -115,21 +115,27 @@ fn layout_uses_current_keys_units_and_the_registry_palette() {
             assert_eq!(p["enabled"], true);
         }
     }
-    // The momentum plot is one quantity: |L| about the CoM, from /compare/metrics only.
+    // The momentum plot is one quantity: the drift of |L| about the CoM relative to the run's
+    // momentum scale (the report's figure), from the comparison's plot channel only.
     let (_, m) = plots
         .iter()
         .find(|(id, _)| id.contains("momentum"))
         .expect("a momentum plot");
     for p in m["paths"].as_array().unwrap() {
-        assert!(p["value"]
-            .as_str()
-            .unwrap()
-            .starts_with("/compare/metrics."));
+        let v = p["value"].as_str().unwrap();
+        assert!(v.starts_with(&format!("{}.", log::METRICS_PLOT_TOPIC)), "{v}");
+        assert!(v.contains(".angular_momentum_drift."), "{v}");
     }
     // The scene: no lines from world to every frame, no frame labels.
     let three = &layout["configById"]["3D!freefloat"];
     assert_eq!(three["transforms"]["frame:world"]["visible"], false);
-    assert_eq!(three["scene"]["transforms"]["visible"], false);
+    // The camera the log frames itself for (`VIEW_FRAME`) is the layout's.
+    let cam = &three["cameraState"];
+    assert_eq!(cam["distance"].as_f64(), Some(log::CAMERA_DISTANCE));
+    assert_eq!(cam["phi"].as_f64(), Some(log::CAMERA_PHI_DEG));
+    assert_eq!(cam["fovy"].as_f64(), Some(log::CAMERA_FOVY_DEG));
+    assert_eq!(cam["thetaOffset"].as_f64(), Some(0.0));
+    assert_eq!(three["followMode"], "follow-pose");
     assert_eq!(three["scene"]["transforms"]["showLabel"], false);
     for k in PLANTS {
         assert_eq!(
@@ -468,5 +474,265 @@ fn svg_plots_use_generic_text_the_palette_and_legends_like_their_curves() {
         }
         println!("{name}: {} legend rows match their curves", rows.len());
     }
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+/// The layout keys Foxglove 1.48 and Lichtblick 1.28 both read, by where they sit (`*` any
+/// id), and the few each reads alone, with why the layout carries them. Found in the apps'
+/// code (Lichtblick's `panels/Plot/utils/config.ts` and `ThreeDeeRender/settings.ts`; the
+/// strings of Foxglove 1.48's bundle) and checked in screenshots of both.
+const BOTH: &[(&str, &[&str])] = &[
+    (
+        "",
+        &[
+            "configById",
+            "globalVariables",
+            "userNodes",
+            "playbackConfig",
+            "layout",
+        ],
+    ),
+    ("playbackConfig", &["speed"]),
+    (
+        "3D",
+        &[
+            "followTf",
+            "followMode",
+            "cameraState",
+            "scene",
+            "transforms",
+            "topics",
+            "layers",
+            "publish",
+            "imageMode",
+        ],
+    ),
+    (
+        "3D.cameraState",
+        &[
+            "perspective",
+            "distance",
+            "phi",
+            "thetaOffset",
+            "target",
+            "targetOffset",
+            "targetOrientation",
+            "fovy",
+            "near",
+            "far",
+        ],
+    ),
+    ("3D.scene", &["enableStats", "transforms"]),
+    (
+        "3D.scene.transforms",
+        &[
+            "showLabel",
+            "axisScale",
+            "lineWidth",
+            "editable",
+            "enablePreloading",
+        ],
+    ),
+    ("3D.transforms.*", &["visible"]),
+    ("3D.topics.*", &["visible"]),
+    (
+        "3D.layers.*",
+        &[
+            "visible",
+            "frameLocked",
+            "label",
+            "instanceId",
+            "layerId",
+            "size",
+            "divisions",
+            "lineWidth",
+            "color",
+            "position",
+            "rotation",
+            "order",
+        ],
+    ),
+    ("3D.publish", &["type"]),
+    (
+        "Plot",
+        &[
+            "paths",
+            "minYValue",
+            "maxYValue",
+            "showXAxisLabels",
+            "showYAxisLabels",
+            "showLegend",
+            "legendDisplay",
+            "showPlotValuesInLegend",
+            "isSynced",
+            "xAxisVal",
+            "sidebarDimension",
+        ],
+    ),
+    (
+        "Plot.paths.*",
+        &["value", "enabled", "timestampMethod", "label", "color"],
+    ),
+];
+
+/// Keys one app reads and the other ignores harmlessly: the panel title (each app has its own
+/// key), Lichtblick's axis titles and line widths (Foxglove 1.48 draws neither).
+const ONE_APP: &[(&str, &str, &str)] = &[
+    ("Plot", "foxglovePanelTitle", "the title in Foxglove 1.48"),
+    ("Plot", "lichtblickPanelTitle", "the title in Lichtblick"),
+    ("Plot", "xAxisLabel", "Lichtblick's x-axis title"),
+    ("Plot", "yAxisLabel", "Lichtblick's y-axis title"),
+    (
+        "Plot.paths.*",
+        "lineSize",
+        "Lichtblick's line width (the wide analytic band)",
+    ),
+];
+
+/// Every key of `v` (an object) at `at` must be in [`BOTH`] or [`ONE_APP`]; recurses into the
+/// places those tables describe.
+fn check_keys(v: &Value, at: &str, bad: &mut Vec<String>) {
+    let Some(obj) = v.as_object() else { return };
+    let generic = |s: &str| {
+        // "3D.topics./analytic/scene" -> "3D.topics.*", "Plot.paths.2" -> "Plot.paths.*"
+        let mut parts: Vec<&str> = s.split('.').collect();
+        if parts.len() >= 3 {
+            parts.truncate(2);
+            parts.push("*");
+        }
+        parts.join(".")
+    };
+    let place = generic(at);
+    let allowed: BTreeSet<&str> = BOTH
+        .iter()
+        .filter(|(p, _)| *p == place)
+        .flat_map(|(_, keys)| keys.iter().copied())
+        .chain(
+            ONE_APP
+                .iter()
+                .filter(|(p, _, _)| *p == place)
+                .map(|(_, k, _)| *k),
+        )
+        .collect();
+    for (key, value) in obj {
+        if !allowed.contains(key.as_str()) {
+            bad.push(format!("{at}.{key}"));
+            continue;
+        }
+        let child = if at.is_empty() {
+            key.clone()
+        } else {
+            format!("{at}.{key}")
+        };
+        if ["layout", "globalVariables", "userNodes"].contains(&child.as_str()) {
+            continue; // the panel tree and empty tables, not settings
+        }
+        let described =
+            |p: &str| BOTH.iter().any(|(q, _)| *q == p) || ONE_APP.iter().any(|(q, _, _)| *q == p);
+        match value {
+            Value::Object(_) if described(&generic(&child)) => check_keys(value, &child, bad),
+            Value::Array(items) if described(&format!("{child}.*")) => {
+                for (i, item) in items.iter().enumerate() {
+                    check_keys(item, &format!("{child}.{i}"), bad);
+                }
+            }
+            _ => {}
+        }
+    }
+}
+
+/// The resolved column of a Plot message path in a channel's CSV (`dump_csv_bytes`, the
+/// project's own reader): `field` or `sources[:]{source=="X"}.field` (the `sources[i]` whose
+/// `source` cell is X), and the modifier after it (`@log10`, `@rad2deg`), if any.
+fn column_of(path: &str, header: &[&str], row: &[&str]) -> Result<(usize, Option<String>), String> {
+    let (body, modifier) = match path.split_once(".@") {
+        Some((b, m)) => (b, Some(m.to_string())),
+        None => (path, None),
+    };
+    let name = match body.split_once("}.") {
+        Some((filter, field)) => {
+            let source = filter
+                .split_once("{source==\"")
+                .and_then(|(_, s)| s.strip_suffix('"'))
+                .ok_or(format!(
+                    "filter '{filter}' is not sources[:]{{source==\"X\"}}"
+                ))?;
+            let i = (0..)
+                .take_while(|i| header.contains(&format!("sources[{i}].source").as_str()))
+                .find(|i| {
+                    let c = header
+                        .iter()
+                        .position(|h| *h == format!("sources[{i}].source"));
+                    c.is_some_and(|c| row[c] == source)
+                })
+                .ok_or(format!("no entry of source {source}"))?;
+            format!("sources[{i}].{field}")
+        }
+        None => body.to_string(),
+    };
+    let c = header
+        .iter()
+        .position(|h| *h == name)
+        .ok_or(format!("no field {name}"))?;
+    Ok((c, modifier))
+}
+
+/// Issue 23: every key of `validation/foxglove-layout.json` is one Foxglove 1.48 and Lichtblick
+/// 1.28 both read (or one of the few listed that one app reads and the other ignores), no
+/// message path has a negative index (Lichtblick draws nothing for `[-1]`), and every path
+/// names a topic of a fresh `ror --engine all` log and a field of it that holds plottable
+/// numbers there, read through the project's own CSV reader.
+#[test]
+fn layout_keys_and_message_paths_are_ones_both_viewers_read() {
+    let layout = layout();
+    let mut bad = Vec::new();
+    // Panels by kind ("3D!freefloat" -> "3D").
+    for (id, c) in layout["configById"].as_object().unwrap() {
+        let kind = id.split('!').next().unwrap();
+        check_keys(c, kind, &mut bad);
+    }
+    let mut top = layout.clone();
+    top["configById"] = Value::Object(Default::default());
+    check_keys(&top, "", &mut bad);
+    assert!(bad.is_empty(), "keys not read by both viewers: {bad:?}");
+
+    let (sc, job) = short_ror();
+    let dir = scratch("paths");
+    let path = dir.join("ror.mcap");
+    let buf = write_log(&sc, &job, &path, Default::default());
+    let mut checked = 0;
+    for (id, c) in plots_of(&layout) {
+        for p in c["paths"].as_array().unwrap() {
+            let v = p["value"].as_str().unwrap();
+            assert!(!v.contains("[-"), "{id}: negative index in {v}");
+            let (topic, field) = v.split_once('.').unwrap();
+            let mut csv = Vec::new();
+            log::dump_csv_bytes(&path, &buf, topic, &mut csv)
+                .unwrap_or_else(|e| panic!("{id}: {v}: {e}"));
+            let csv = String::from_utf8(csv).unwrap();
+            let mut lines = csv.lines();
+            let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+            let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
+            assert!(!rows.is_empty(), "{id}: {topic} has no messages");
+            let (col, modifier) =
+                column_of(field, &header, &rows[0]).unwrap_or_else(|e| panic!("{id}: {v}: {e}"));
+            let values: Vec<f64> = rows.iter().map(|r| r[col].parse().unwrap()).collect();
+            let plottable = match modifier.as_deref() {
+                None | Some("rad2deg") => values.iter().filter(|x| x.is_finite()).count(),
+                Some("log10") => values.iter().filter(|x| **x > 0.0).count(),
+                Some(m) => panic!("{id}: modifier {m} (both apps read @log10 and @rad2deg)"),
+            };
+            // Every point a viewer could draw: the plot topics carry no sample at t = 0
+            // (log10(0)) and none at the last (NaN) for the engines' phases.
+            println!("{id}: {v}: {plottable} of {} plottable", values.len());
+            assert_eq!(
+                plottable,
+                values.len(),
+                "{id}: {v}: points a viewer cannot draw"
+            );
+            checked += 1;
+        }
+    }
+    assert!(checked >= 11, "{checked} paths");
     std::fs::remove_dir_all(&dir).ok();
 }

@@ -12,7 +12,9 @@
 //! | `/<source>/tf`     | `foxglove.FrameTransforms`      | `world` -> `<source>/<body>` for every body |
 //! | `/<source>/scene`  | `foxglove.SceneUpdate`          | every body's visuals, one colour per source, in `display/<source>` |
 //! | `/<source>/state`  | `plantstate.PlantState`         | [`PlantState`]                              |
+//! | `/<source>/state/plot` | `plantstate.PlantState`     | every [`PLOT_STRIDE`]-th state, for the viewer's plots |
 //! | `/compare/metrics` | `comparemetrics.CompareMetrics` | [`CompareMetrics`] (two or more sources)    |
+//! | `/compare/metrics/plot` | `comparemetrics.CompareMetrics` | every [`PLOT_STRIDE`]-th comparison, for the viewer's plots |
 //!
 //! The first source is the reference (the analytic plant); its scene also carries a ghost
 //! entity `desired` showing the object at the desired task pose. The scene entities' poses are
@@ -32,12 +34,13 @@ pub use csv::{dump_csv, dump_csv_bytes, CsvDump};
 pub use read::{inspect, inspect_bytes, AttachmentInfo, ChannelInfo, Headline, Inspection};
 pub use scan::{Damage, Truncation};
 pub use schema::{
-    CompareMetrics, DecodeError, Message, PlantState, SourceMetrics, METRICS_SCHEMA, METRICS_TOPIC,
-    STATE_SCHEMA,
+    CompareMetrics, DecodeError, Message, PlantState, SourceMetrics, METRICS_PLOT_TOPIC,
+    METRICS_SCHEMA, METRICS_TOPIC, PLOT_STRIDE, STATE_SCHEMA,
 };
 pub use write::{
-    display_frame, source_metrics, write_job_log, DisplayOffsets, LogMeta, McapLog, DISPLAY_TOPIC,
-    METADATA_NAME, REPORT_ATTACHMENT, SCENARIO_ATTACHMENT, VIEW_FRAME,
+    display_frame, source_metrics, write_job_log, DisplayOffsets, LogMeta, McapLog,
+    CAMERA_DISTANCE, CAMERA_FOVY_DEG, CAMERA_PHI_DEG, DISPLAY_TOPIC, METADATA_NAME,
+    REPORT_ATTACHMENT, SCENARIO_ATTACHMENT, VIEW_FRAME,
 };
 
 use std::path::PathBuf;

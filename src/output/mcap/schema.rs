@@ -15,6 +15,19 @@ pub const STATE_SCHEMA: &str = "plantstate.PlantState";
 pub const METRICS_SCHEMA: &str = "comparemetrics.CompareMetrics";
 /// Topic of the per-sample comparison.
 pub const METRICS_TOPIC: &str = "/compare/metrics";
+/// Topic of the comparison's plot points: [`CompareMetrics`] at every [`PLOT_STRIDE`]-th
+/// sample (see [`PLOT_STRIDE`] for why).
+pub const METRICS_PLOT_TOPIC: &str = "/compare/metrics/plot";
+
+/// The plot topics (`/<source>/state/plot`, [`METRICS_PLOT_TOPIC`]) carry every
+/// `PLOT_STRIDE`-th sample of their full-rate channel (4 Hz at the shipped 100 Hz), each at
+/// its own phase within the stride (source `i` of `n` at samples `k` with
+/// `k % PLOT_STRIDE == i * PLOT_STRIDE / n`; the comparison at the first engine's phase).
+/// Foxglove 1.48 draws each plotted message as a dot 30% darker than its series and ignores
+/// `lineSize`: at 100 Hz the dots merge into a dark line, at 4 Hz the line between them shows
+/// in the legend's colour, and the phases keep a series that coincides with another (the
+/// reference, under the engines) visible as its own dots.
+pub const PLOT_STRIDE: usize = 25;
 
 /// Why a payload could not be decoded.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -322,14 +335,20 @@ message! {
         tracking_error: Vec<f64> => Columns::Indexed("e"),
         /// Smallest singular value of the J* the controller used.
         sigma_min: f64 => Columns::One("sigma_min"),
+        /// The last task row of `tracking_error` in degrees (the attitude error about z of
+        /// the shipped tasks, theta for planar ones): the scalar the viewer plots, so that no
+        /// layout needs a negative index (Lichtblick reads none).
+        attitude_error_deg: f64 => Columns::One("attitude_error_deg"),
     }
 }
 
 message! {
     /// One engine plant against the reference at a sample (nested in [`CompareMetrics`]).
     /// Every value is the one the report's figures are reduced from
-    /// (`analysis::plant::Series`); those that need the end-of-interval readings are NaN at
-    /// the last sample.
+    /// (`analysis::plant::Series`). The fields that need the end-of-interval readings
+    /// (`gjm_error`, `gjm_relative_error`, `motor_tracking`, the momenta, their scales and
+    /// drifts) are NaN at the last sample, which has none: the channel's metadata says so
+    /// (key `nan`), for a reader that sees only the log.
     pub struct SourceMetrics {
         /// The source (plant) name.
         source: String => Columns::One("source"),
@@ -354,6 +373,12 @@ message! {
         /// The motion's angular momentum scale \[kg m^2/s\]; the report's relative drift is
         /// max |L| / max of this.
         angular_momentum_scale: f64 => Columns::One("angular_momentum_scale"),
+        /// |P| over the largest `linear_momentum_scale` of the run \[1\]: its peak over the run
+        /// is the report's relative linear momentum drift.
+        linear_momentum_drift: f64 => Columns::One("linear_momentum_drift"),
+        /// |L| over the largest `angular_momentum_scale` of the run \[1\]: its peak over the
+        /// run is the report's relative angular momentum drift.
+        angular_momentum_drift: f64 => Columns::One("angular_momentum_drift"),
     }
 }
 

@@ -2,7 +2,9 @@
 //! and renamed into place by [`McapLog::finish`] (a log dropped unfinished removes its
 //! temporary file). See the [module documentation](super) for the layout.
 
-use super::schema::{CompareMetrics, PlantState, SourceMetrics, METRICS_TOPIC};
+use super::schema::{
+    CompareMetrics, PlantState, SourceMetrics, METRICS_PLOT_TOPIC, METRICS_TOPIC, PLOT_STRIDE,
+};
 use super::LogError;
 use crate::algorithms::kinematics::{forward_kinematics, Kinematics};
 use crate::analysis::PlantAnalysis;
@@ -62,10 +64,43 @@ pub struct LogMeta {
 /// transform tree has its `world` root from the log's first message on.
 pub const DISPLAY_TOPIC: &str = "/display/tf";
 
-/// The frame the layout's camera follows: the centre of the box around every drawn copy at the
-/// first sample (on [`DISPLAY_TOPIC`]), so one camera distance frames systems of any size
-/// wherever they sit in the world.
+/// The frame the layout's camera follows (on [`DISPLAY_TOPIC`], constant): on the camera's
+/// line of sight through the centre of the box around every drawn copy (and label) at the
+/// first sample, [`CAMERA_DISTANCE`] minus the distance that frames that box beyond it. The
+/// layout's one camera, looking at this frame from [`CAMERA_DISTANCE`], then sees the copies
+/// centred and filling the panel whatever the system's size (10 m R-O-R or a 50 m arm); a
+/// viewer needs no per-log set-up. (A user who orbits the camera orbits about this point.)
 pub const VIEW_FRAME: &str = "display/view";
+
+/// The layout's camera (`cameraState` of `validation/foxglove-layout.json`; a test keeps them
+/// equal): its distance from [`VIEW_FRAME`] \[m\], larger than any system is framed from.
+pub const CAMERA_DISTANCE: f64 = 400.0;
+/// The layout camera's angle from the vertical \[deg\] (`phi`; it looks along +y).
+pub const CAMERA_PHI_DEG: f64 = 55.0;
+/// The layout camera's vertical field of view \[deg\] (`fovy`).
+pub const CAMERA_FOVY_DEG: f64 = 45.0;
+/// The narrowest width / height of the 3-D panel the framing allows for (the shipped layout's
+/// panel is 0.75 at 1600 x 1000 px).
+const PANEL_ASPECT: f64 = 0.7;
+/// Label height as a share of the framing distance (about 20 px in a 900 px high panel).
+const LABEL_SCALE: f64 = 0.02;
+
+/// The distance that frames the world-frame box `lo..hi` from the layout's camera, and the
+/// [`VIEW_FRAME`] origin that puts the camera there: the box's vertical extent on screen is
+/// its height times sin(phi) plus its depth times cos(phi), its width its x extent; 15% margin.
+fn framing(lo: &Vector3<f64>, hi: &Vector3<f64>) -> (f64, Vector3<f64>) {
+    let ext = hi - lo;
+    let (s, c) = CAMERA_PHI_DEG.to_radians().sin_cos();
+    let tan = (0.5 * CAMERA_FOVY_DEG.to_radians()).tan();
+    let tall = ext.z * s + ext.y * c;
+    let deep = ext.y * s + ext.z * c;
+    let d =
+        (1.15 * (tall / (2.0 * tan)).max(ext.x / (2.0 * tan * PANEL_ASPECT)) + 0.5 * deep).max(1.0);
+    let centre = (lo + hi) * 0.5;
+    // The camera sits at origin + CAMERA_DISTANCE * back; it must sit at centre + d * back.
+    let back = Vector3::new(0.0, -s, c);
+    (d, centre - (CAMERA_DISTANCE - d) * back)
+}
 
 /// The frame a source's scene entities are drawn in: `world` shifted by the source's display
 /// offset (zero for the reference). The entities' poses in it are the true world poses.
@@ -209,9 +244,16 @@ fn primitives_of(sys: &System, bodies: &[usize], color: Color, pad: f64) -> Prim
     p
 }
 
-/// The twelve edges of every box visual of `bodies`, grown by `pad`, as line lists in the
+/// The twelve edges of every box visual of `bodies`, grown by `pad`, `thickness` px wide
+/// (scale-invariant), as line lists in the
 /// boxes' own frames (their poses are the boxes', set by [`place_primitives`]' caller).
-fn box_edges(sys: &System, bodies: &[usize], color: Color, pad: f64) -> Vec<LinePrimitive> {
+fn box_edges(
+    sys: &System,
+    bodies: &[usize],
+    color: Color,
+    pad: f64,
+    thickness: f64,
+) -> Vec<LinePrimitive> {
     let mut out = Vec::new();
     for &b in bodies {
         for v in &sys.bodies[b].visuals {
@@ -236,7 +278,7 @@ fn box_edges(sys: &System, bodies: &[usize], color: Color, pad: f64) -> Vec<Line
             out.push(LinePrimitive {
                 r#type: LineType::LineList as i32,
                 pose: None,
-                thickness: 1.5,
+                thickness,
                 scale_invariant: true,
                 points,
                 color: Some(color),
@@ -461,6 +503,10 @@ struct SourceLog {
     tf: Channel<FrameTransforms>,
     scene: Channel<SceneUpdate>,
     state: Channel<PlantState>,
+    /// `/<source>/state/plot`: every [`PLOT_STRIDE`]-th state, at this source's phase.
+    state_plot: Channel<PlantState>,
+    /// The phase of this source's plot points within [`PLOT_STRIDE`].
+    plot_phase: usize,
     /// `/<source>/meshes` (the reference's, only with meshes) and its messages, one per mesh
     /// visual, until they are logged.
     meshes: Option<(Channel<SceneUpdate>, Vec<SceneUpdate>)>,
@@ -480,7 +526,12 @@ pub struct McapLog {
     sys: System,
     sources: Vec<&'static PlantKind>,
     logs: Vec<SourceLog>,
-    metrics: Option<(Channel<CompareMetrics>, CompareMetrics)>,
+    /// `/compare/metrics`, its plot channel [`METRICS_PLOT_TOPIC`] and their message.
+    metrics: Option<(
+        Channel<CompareMetrics>,
+        Channel<CompareMetrics>,
+        CompareMetrics,
+    )>,
     /// `/display/tf` and its message (offsets filled at the first sample).
     display: (Channel<FrameTransforms>, FrameTransforms),
     display_mode: DisplayOffsets,
@@ -564,7 +615,7 @@ impl McapLog {
         let logs = sources
             .iter()
             .enumerate()
-            .map(|(i, s)| SourceLog::new(&ctx, sys, s, i))
+            .map(|(i, s)| SourceLog::new(&ctx, sys, s, i, i * PLOT_STRIDE / sources.len()))
             .collect();
         let metrics = (sources.len() >= 2).then(|| {
             let msg = CompareMetrics {
@@ -578,8 +629,23 @@ impl McapLog {
                     })
                     .collect(),
             };
+            let nan = "NaN at the last sample (it has no end-of-interval readings): gjm_error, \
+                       gjm_relative_error, motor_tracking, linear_momentum, angular_momentum, \
+                       their scales and drifts";
             (
-                ctx.channel_builder(METRICS_TOPIC).build::<CompareMetrics>(),
+                ctx.channel_builder(METRICS_TOPIC)
+                    .add_metadata("nan", nan)
+                    .build::<CompareMetrics>(),
+                ctx.channel_builder(METRICS_PLOT_TOPIC)
+                    .add_metadata("nan", nan)
+                    .add_metadata(
+                        "what",
+                        &format!(
+                            "{METRICS_TOPIC} at every {PLOT_STRIDE}th sample, for plots \
+                             (Foxglove 1.48 draws each message as a dark dot)"
+                        ),
+                    )
+                    .build::<CompareMetrics>(),
                 msg,
             )
         });
@@ -740,29 +806,43 @@ impl McapLog {
                 self.display_mode
             };
             let offsets = display_offsets(&self.sources, &lo, &hi, mode);
-            // Labels above the far side of each copy, clear of the copy above it on screen;
-            // overlaid copies share one place, so their labels are stacked there instead.
-            let mut at = self.kin.pose[0].translation.vector;
-            at.y = hi.y;
-            let size = (hi - lo).max();
-            let top = hi.z + 0.05 * size;
-            for (i, (log, offset)) in self.logs.iter_mut().zip(&offsets).enumerate() {
-                let lift = match mode {
-                    DisplayOffsets::Overlay => i as f64 * 0.1 * size,
-                    DisplayOffsets::Stacked => 0.0,
-                };
-                log.describe_offset(self.sources[i], i == 0, offset, &at, top + lift);
-            }
-            for (tf, offset) in self.display.1.transforms.iter_mut().zip(&offsets) {
-                tf.translation = Some(fg_vec(offset));
+            if mode == DisplayOffsets::Overlay {
+                for (i, log) in self.logs.iter_mut().enumerate().skip(1) {
+                    log.overlay_shell(&self.sys, self.sources[i], i);
+                }
             }
             let (zlo, zhi) = offsets
                 .iter()
                 .fold((0.0f64, 0.0f64), |(a, b), o| (a.min(o.z), b.max(o.z)));
-            let mut centre = (lo + hi) * 0.5;
-            centre.z += 0.5 * (zlo + zhi);
-            if let Some(view) = self.display.1.transforms.last_mut() {
-                view.translation = Some(fg_vec(&centre));
+            let lifts = match mode {
+                DisplayOffsets::Overlay => self.sources.len() as f64,
+                DisplayOffsets::Stacked => 1.0,
+            };
+            // The framed box: every copy and its label(s) above it (a first guess of the
+            // label height, from the copies alone, is close enough for a 15% margin).
+            let (d0, _) = framing(&lo, &hi);
+            let label = LABEL_SCALE * d0;
+            let all_lo = lo + Vector3::new(0.0, 0.0, zlo);
+            let all_hi = hi + Vector3::new(0.0, 0.0, zhi + 1.4 * label * lifts);
+            let (d, view) = framing(&all_lo, &all_hi);
+            let font = LABEL_SCALE * d;
+            // Each label centred over its own copy, just above the copy's far top edge (which
+            // the camera, looking down at 55 deg, sees as the copy's upper edge on screen);
+            // overlaid copies share one place, so their labels are stacked there.
+            let at = Vector3::new(0.5 * (lo.x + hi.x), hi.y, hi.z + 0.9 * font);
+            for (i, (log, offset)) in self.logs.iter_mut().zip(&offsets).enumerate() {
+                let lift = match mode {
+                    DisplayOffsets::Overlay => i as f64 * 1.3 * font,
+                    DisplayOffsets::Stacked => 0.0,
+                };
+                let place = at + Vector3::new(0.0, 0.0, lift);
+                log.describe_offset(self.sources[i], i == 0, offset, &place, font);
+            }
+            for (tf, offset) in self.display.1.transforms.iter_mut().zip(&offsets) {
+                tf.translation = Some(fg_vec(offset));
+            }
+            if let Some(v) = self.display.1.transforms.last_mut() {
+                v.translation = Some(fg_vec(&view));
             }
             self.offsets = Some(offsets);
         }
@@ -775,8 +855,11 @@ impl McapLog {
             forward_kinematics(&self.sys, &sample.state, &mut self.kin);
             let log = &mut self.logs[i];
             log.write(&self.sys, &self.kin, sample, t, t_ns, ts, i == 0);
+            if k % PLOT_STRIDE == log.plot_phase {
+                log.state_plot.log_with_time(&log.state_msg, t_ns);
+            }
         }
-        if let Some((channel, msg)) = &mut self.metrics {
+        if let Some((channel, plot, msg)) = &mut self.metrics {
             msg.t = t;
             for (m, given) in msg.sources.iter_mut().zip(metrics) {
                 let source = std::mem::take(&mut m.source);
@@ -784,6 +867,9 @@ impl McapLog {
                 m.source = source;
             }
             channel.log_with_time(msg, t_ns);
+            if self.logs.get(1).map(|l| l.plot_phase) == Some(k % PLOT_STRIDE) {
+                plot.log_with_time(msg, t_ns);
+            }
         }
         Ok(())
     }
@@ -869,6 +955,10 @@ pub fn source_metrics(kind: &PlantKind, a: &PlantAnalysis, k: usize) -> SourceMe
     let at = |v: &[f64]| v.get(k).copied().unwrap_or(f64::NAN);
     let m = s.momentum.get(k);
     let d = s.divergence.get(k);
+    let peak = |f: fn(&crate::analysis::metrics::MomentumReading) -> f64| {
+        s.momentum.iter().map(f).fold(0.0, f64::max)
+    };
+    let drift = |v: f64, scale: f64| if scale > 0.0 { v / scale } else { f64::NAN };
     SourceMetrics {
         source: kind.name.to_string(),
         gjm_error: at(&s.gjm.absolute),
@@ -880,14 +970,29 @@ pub fn source_metrics(kind: &PlantKind, a: &PlantAnalysis, k: usize) -> SourceMe
         motor_tracking: at(&s.motor_tracking),
         linear_momentum_scale: m.map(|m| m.linear_scale).unwrap_or(f64::NAN),
         angular_momentum_scale: m.map(|m| m.angular_scale).unwrap_or(f64::NAN),
+        linear_momentum_drift: m
+            .map(|m| drift(m.linear, peak(|x| x.linear_scale)))
+            .unwrap_or(f64::NAN),
+        angular_momentum_drift: m
+            .map(|m| drift(m.angular, peak(|x| x.angular_scale)))
+            .unwrap_or(f64::NAN),
     }
 }
 
 /// The ghost's margin around the object, relative to the object's largest dimension.
 const GHOST_MARGIN: f64 = 0.015;
+/// How much each overlaid engine copy is grown, per source index, relative to the object's
+/// largest dimension (`--overlay`: see `SourceLog::overlay_shell`).
+const OVERLAY_STEP: f64 = 0.03;
 
 impl SourceLog {
-    fn new(ctx: &Arc<Context>, sys: &System, kind: &PlantKind, index: usize) -> Self {
+    fn new(
+        ctx: &Arc<Context>,
+        sys: &System,
+        kind: &PlantKind,
+        index: usize,
+        plot_phase: usize,
+    ) -> Self {
         let source = kind.name;
         let color = fg_color(palette::scene_fill(kind));
         let tf_msg = FrameTransforms {
@@ -923,7 +1028,7 @@ impl SourceLog {
                 cubes: g.cubes,
                 cylinders: g.cylinders,
                 spheres: g.spheres,
-                lines: box_edges(sys, &[0], fg_color(palette::GHOST_EDGE), pad),
+                lines: box_edges(sys, &[0], fg_color(palette::GHOST_EDGE), pad, 3.0),
                 metadata: vec![
                     kv(
                         "what",
@@ -963,6 +1068,17 @@ impl SourceLog {
             state: ctx
                 .channel_builder(format!("/{source}/state"))
                 .build::<PlantState>(),
+            state_plot: ctx
+                .channel_builder(format!("/{source}/state/plot"))
+                .add_metadata(
+                    "what",
+                    &format!(
+                        "/{source}/state at every {PLOT_STRIDE}th sample from sample \
+                         {plot_phase}, for plots (Foxglove 1.48 draws each message as a dark dot)"
+                    ),
+                )
+                .build::<PlantState>(),
+            plot_phase,
             tf_msg,
             scene_msg: SceneUpdate {
                 deletions: Vec::new(),
@@ -972,16 +1088,37 @@ impl SourceLog {
         }
     }
 
-    /// Describes the source's display offset on its body entity: metadata and a label at
-    /// `(object.x, object.y, top)` (in the display frame, so beside the copy wherever it is
+    /// Draws an engine's copy, overlaid on the reference, as a translucent shell grown by
+    /// `j` x [`OVERLAY_STEP`] of the object's size (the `j`-th source), its box edges outlined in
+    /// its colour: each copy shows as its own coloured halo around the opaque reference
+    /// instead of blending with it.
+    fn overlay_shell(&mut self, sys: &System, kind: &PlantKind, j: usize) {
+        let pad = OVERLAY_STEP * j as f64 * object_size(sys);
+        let mut fill = palette::scene_fill(kind);
+        fill.a = palette::OVERLAY_ALPHA;
+        let edge = Rgba {
+            rgb: fill.rgb,
+            a: 1.0,
+        };
+        let all: Vec<usize> = (0..sys.bodies.len()).collect();
+        let p = primitives_of(sys, &all, fg_color(fill), pad);
+        let entity = &mut self.scene_msg.entities[0];
+        entity.cubes = p.cubes;
+        entity.cylinders = p.cylinders;
+        entity.spheres = p.spheres;
+        entity.lines = box_edges(sys, &all, fg_color(edge), pad, 1.5);
+    }
+
+    /// Describes the source's display offset on its body entity: metadata and a label
+    /// `font` \[m\] high at `at` (in the display frame, so beside the copy wherever it is
     /// drawn).
     fn describe_offset(
         &mut self,
         kind: &PlantKind,
         reference: bool,
         offset: &Vector3<f64>,
-        object: &Vector3<f64>,
-        top: f64,
+        at: &Vector3<f64>,
+        font: f64,
     ) {
         let source = kind.name;
         let shift = if offset.norm() == 0.0 {
@@ -1011,11 +1148,13 @@ impl SourceLog {
         ];
         let mut text = fg_color(palette::scene_fill(kind));
         text.a = 1.0;
+        // Sized in metres, not pixels: the camera frames every log at the same scale on
+        // screen (see VIEW_FRAME), and a label drawn at its true size is rendered sharp.
         entity.texts = vec![TextPrimitive {
-            pose: Some(fg_pose(&Isometry3::translation(object.x, object.y, top))),
+            pose: Some(fg_pose(&Isometry3::translation(at.x, at.y, at.z))),
             billboard: true,
-            font_size: 13.0,
-            scale_invariant: true,
+            font_size: font,
+            scale_invariant: false,
             color: Some(text),
             text: format!("{source}: {shift}"),
         }];
@@ -1052,6 +1191,9 @@ impl SourceLog {
         let entity = &mut self.scene_msg.entities[0];
         entity.timestamp = Some(ts);
         place_primitives(sys, &all, &kin.pose, entity);
+        for (line, cube) in entity.lines.iter_mut().zip(&entity.cubes) {
+            line.pose = cube.pose;
+        }
         if reference {
             // The object at the desired pose: placed so that it stands to the desired task
             // frame as it stands to the actual one. For the default task (the object's centre
@@ -1094,6 +1236,7 @@ impl SourceLog {
         }
         set_vec(&mut s.tracking_error, sample.error.as_slice());
         s.sigma_min = sample.sigma_min;
+        s.attitude_error_deg = s.tracking_error.last().map_or(f64::NAN, |e| e.to_degrees());
         self.state.log_with_time(&self.state_msg, t_ns);
     }
 }
