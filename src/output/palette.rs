@@ -96,7 +96,7 @@ pub const DESIRED: Rgb = Rgb::bytes(0x4d, 0x4d, 0x4d);
 /// copy.
 pub const GHOST_FILL: Rgba = Rgba {
     rgb: Rgb::bytes(0xcc, 0xbb, 0x44),
-    a: 0.45,
+    a: 0.6,
 };
 
 /// Edges of the desired-pose ghost (line primitives along every box edge): black, opaque,

@@ -335,8 +335,15 @@ fn round_trip_reads_back_exactly() {
     let ins = log::inspect(&path).expect("inspect");
     println!("{ins}");
     assert!(ins.has_summary);
-    assert_eq!(ins.channels.len(), 8);
-    assert!(ins.channels.iter().all(|c| c.message_count as usize == n));
+    assert_eq!(
+        ins.channels.len(),
+        11,
+        "8 full-rate channels and 3 plot channels"
+    );
+    assert!(ins
+        .channels
+        .iter()
+        .all(|c| plot_phase(&c.topic).is_some() || c.message_count as usize == n));
     let (t0, t1) = ins.time_span.expect("messages");
     assert_eq!((t0, t1), (0.0, t_ns(n - 1, period) as f64 * 1e-9));
     assert_eq!(
@@ -359,7 +366,10 @@ fn round_trip_reads_back_exactly() {
     let mut lines = csv.lines();
     let header = lines.next().expect("header");
     assert!(header.starts_with("t,x,y,z,qx,qy,qz,qw,q0,"), "{header}");
-    assert!(header.ends_with(",sigma_min"), "{header}");
+    assert!(
+        header.ends_with(",sigma_min,attitude_error_deg"),
+        "{header}"
+    );
     let cols = header.split(',').count();
     assert!(lines.all(|l| l.split(',').count() == cols));
     assert_eq!(csv.lines().count(), n + 1);

@@ -123,7 +123,10 @@ fn layout_uses_current_keys_units_and_the_registry_palette() {
         .expect("a momentum plot");
     for p in m["paths"].as_array().unwrap() {
         let v = p["value"].as_str().unwrap();
-        assert!(v.starts_with(&format!("{}.", log::METRICS_PLOT_TOPIC)), "{v}");
+        assert!(
+            v.starts_with(&format!("{}.", log::METRICS_PLOT_TOPIC)),
+            "{v}"
+        );
         assert!(v.contains(".angular_momentum_drift."), "{v}");
     }
     // The scene: no lines from world to every frame, no frame labels.

@@ -510,6 +510,9 @@ struct SourceLog {
     /// `/<source>/meshes` (the reference's, only with meshes) and its messages, one per mesh
     /// visual, until they are logged.
     meshes: Option<(Channel<SceneUpdate>, Vec<SceneUpdate>)>,
+    /// The label's height \[m\] and its lift above the copy's top \[m\] (set with the display
+    /// offsets at the first sample; the label follows its copy from sample to sample).
+    label: (f64, f64),
     tf_msg: FrameTransforms,
     scene_msg: SceneUpdate,
     state_msg: PlantState,
@@ -829,14 +832,14 @@ impl McapLog {
             // Each label centred over its own copy, just above the copy's far top edge (which
             // the camera, looking down at 55 deg, sees as the copy's upper edge on screen);
             // overlaid copies share one place, so their labels are stacked there.
-            let at = Vector3::new(0.5 * (lo.x + hi.x), hi.y, hi.z + 0.9 * font);
             for (i, (log, offset)) in self.logs.iter_mut().zip(&offsets).enumerate() {
-                let lift = match mode {
-                    DisplayOffsets::Overlay => i as f64 * 1.3 * font,
-                    DisplayOffsets::Stacked => 0.0,
-                };
-                let place = at + Vector3::new(0.0, 0.0, lift);
-                log.describe_offset(self.sources[i], i == 0, offset, &place, font);
+                let lift = 0.9 * font
+                    + match mode {
+                        DisplayOffsets::Overlay => i as f64 * 1.3 * font,
+                        DisplayOffsets::Stacked => 0.0,
+                    };
+                log.label = (font, lift);
+                log.describe_offset(self.sources[i], i == 0, offset, font);
             }
             for (tf, offset) in self.display.1.transforms.iter_mut().zip(&offsets) {
                 tf.translation = Some(fg_vec(offset));
@@ -1079,6 +1082,7 @@ impl SourceLog {
                 )
                 .build::<PlantState>(),
             plot_phase,
+            label: (0.0, 0.0),
             tf_msg,
             scene_msg: SceneUpdate {
                 deletions: Vec::new(),
@@ -1110,14 +1114,12 @@ impl SourceLog {
     }
 
     /// Describes the source's display offset on its body entity: metadata and a label
-    /// `font` \[m\] high at `at` (in the display frame, so beside the copy wherever it is
-    /// drawn).
+    /// `font` \[m\] high (placed over the copy at every sample by [`Self::write`]).
     fn describe_offset(
         &mut self,
         kind: &PlantKind,
         reference: bool,
         offset: &Vector3<f64>,
-        at: &Vector3<f64>,
         font: f64,
     ) {
         let source = kind.name;
@@ -1151,7 +1153,7 @@ impl SourceLog {
         // Sized in metres, not pixels: the camera frames every log at the same scale on
         // screen (see VIEW_FRAME), and a label drawn at its true size is rendered sharp.
         entity.texts = vec![TextPrimitive {
-            pose: Some(fg_pose(&Isometry3::translation(at.x, at.y, at.z))),
+            pose: None,
             billboard: true,
             font_size: font,
             scale_invariant: false,
@@ -1193,6 +1195,14 @@ impl SourceLog {
         place_primitives(sys, &all, &kin.pose, entity);
         for (line, cube) in entity.lines.iter_mut().zip(&entity.cubes) {
             line.pose = cube.pose;
+        }
+        // The label centred over the copy as it is now, just above the far top edge of its
+        // box (which the camera, looking down at 55 deg, sees as the copy's upper edge), in
+        // the display frame: so it stays with its own copy as the system turns.
+        if let Some(text) = entity.texts.first_mut() {
+            let (lo, hi, _) = visual_bounds(sys, kin);
+            let at = Isometry3::translation(0.5 * (lo.x + hi.x), hi.y, hi.z + self.label.1);
+            text.pose = Some(fg_pose(&at));
         }
         if reference {
             // The object at the desired pose: placed so that it stands to the desired task
