@@ -802,3 +802,57 @@ where
     }
     Ok(())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Issue 23.8: one notation per axis. The ticks of each axis are all plain or all
+    /// scientific, never `0.001` beside `5.0e-4`; zero is `0`.
+    #[test]
+    fn one_tick_notation_per_axis() {
+        let notation = |s: &str| s.contains('e');
+        for (lo, hi, log, ticks) in [
+            // a span of 1.5e-3: a tenth of it is below 1e-3, so scientific throughout
+            (0.0, 1.5e-3, false, vec![0.0, 5e-4, 1e-3, 1.5e-3]),
+            (0.0, 15.0, false, vec![0.0, 2.0, 14.0]),
+            (-0.05, 0.35, false, vec![-0.05, 0.0, 0.35]),
+            (1e-6, 1e-2, true, vec![1e-6, 1e-4, 1e-2]),
+            (1e-2, 10.0, true, vec![0.01, 0.1, 1.0, 10.0]),
+            (0.0, 2e5, false, vec![0.0, 1e5, 2e5]),
+        ] {
+            let f = axis_ticks(lo, hi, log);
+            let labels: Vec<String> = ticks.iter().map(&f).collect();
+            let non_zero: Vec<&String> = labels.iter().filter(|l| l.as_str() != "0").collect();
+            assert!(
+                non_zero
+                    .iter()
+                    .all(|l| notation(l) == notation(non_zero[0])),
+                "{lo}..{hi}: {labels:?}"
+            );
+            assert_eq!(f(&0.0), "0");
+            println!("{lo}..{hi} (log {log}): {labels:?}");
+        }
+        assert_eq!(axis_ticks(0.0, 15.0, false)(&2.0), "2");
+        assert_eq!(axis_ticks(-0.05, 0.35, false)(&0.05), "0.05");
+        assert_eq!(axis_ticks(0.0, 1.5e-3, false)(&5e-4), "5.0e-4");
+    }
+
+    /// Issue 23.8: a difference is shown in the unit that fits its size (-1.2e5 µm is 120 mm).
+    #[test]
+    fn differences_take_the_unit_that_fits() {
+        let curve = |ys: &[f64]| Curve {
+            label: "d".into(),
+            points: ys.iter().enumerate().map(|(i, &y)| (i as f64, y)).collect(),
+            style: Style::desired(),
+        };
+        let (c, unit) = in_fitting_unit(vec![curve(&[0.0, -0.12])], LENGTH_UNITS);
+        assert_eq!(unit, "mm");
+        // 0.12 m is 120 mm: exact to a rounding of the division.
+        assert!((c[0].points[1].1 + 120.0).abs() < 1e-9);
+        assert_eq!(in_fitting_unit(vec![curve(&[6e-5])], LENGTH_UNITS).1, "µm");
+        assert_eq!(in_fitting_unit(vec![curve(&[5e-11])], LENGTH_UNITS).1, "nm");
+        assert_eq!(in_fitting_unit(vec![curve(&[0.0])], LENGTH_UNITS).1, "m");
+        assert_eq!(in_fitting_unit(vec![curve(&[3e-6])], ANGLE_UNITS).1, "µdeg");
+    }
+}

@@ -293,9 +293,18 @@ fn box_edges(
 /// The world-frame box around every primitive visual at the poses `kin` holds, and whether
 /// any visual is a mesh.
 fn visual_bounds(sys: &System, kin: &Kinematics) -> (Vector3<f64>, Vector3<f64>, bool) {
+    let (lo, hi, mesh, _) = visual_extent(sys, kin);
+    (lo, hi, mesh)
+}
+
+/// [`visual_bounds`], and the highest point of any visual on the layout camera's screen: the
+/// largest `y cos(phi) + z sin(phi)` (the camera's up direction is `(0, cos phi, sin phi)`).
+fn visual_extent(sys: &System, kin: &Kinematics) -> (Vector3<f64>, Vector3<f64>, bool, f64) {
     let mut lo = Vector3::repeat(f64::INFINITY);
     let mut hi = Vector3::repeat(f64::NEG_INFINITY);
     let mut mesh = false;
+    let (sin, cos) = CAMERA_PHI_DEG.to_radians().sin_cos();
+    let mut top = f64::NEG_INFINITY;
     for (body, pose) in sys.bodies.iter().zip(&kin.pose) {
         for v in &body.visuals {
             let x = pose * v.pose;
@@ -323,13 +332,15 @@ fn visual_bounds(sys: &System, kin: &Kinematics) -> (Vector3<f64>, Vector3<f64>,
             let c = x.translation.vector;
             lo = lo.inf(&(c - half));
             hi = hi.sup(&(c + half));
+            top = top.max((c.y + half.y) * cos + (c.z + half.z) * sin);
         }
     }
     if !lo.x.is_finite() {
         lo = Vector3::zeros();
         hi = Vector3::zeros();
+        top = 0.0;
     }
-    (lo, hi, mesh)
+    (lo, hi, mesh, top)
 }
 
 /// The display offset of every source (the reference's is zero), from the box around the
@@ -833,7 +844,7 @@ impl McapLog {
             // the camera, looking down at 55 deg, sees as the copy's upper edge on screen);
             // overlaid copies share one place, so their labels are stacked there.
             for (i, (log, offset)) in self.logs.iter_mut().zip(&offsets).enumerate() {
-                let lift = 0.9 * font
+                let lift = 0.75 * font
                     + match mode {
                         DisplayOffsets::Overlay => i as f64 * 1.3 * font,
                         DisplayOffsets::Stacked => 0.0,
@@ -1196,12 +1207,16 @@ impl SourceLog {
         for (line, cube) in entity.lines.iter_mut().zip(&entity.cubes) {
             line.pose = cube.pose;
         }
-        // The label centred over the copy as it is now, just above the far top edge of its
-        // box (which the camera, looking down at 55 deg, sees as the copy's upper edge), in
-        // the display frame: so it stays with its own copy as the system turns.
+        // The label centred over the copy as it is now, just above its highest point on the
+        // layout camera's screen, in the display frame: so it stays with its own copy as the
+        // system turns. (At the box's centre in x and y; its height is the one whose screen
+        // height, y cos(phi) + z sin(phi), is that top plus the lift.)
         if let Some(text) = entity.texts.first_mut() {
-            let (lo, hi, _) = visual_bounds(sys, kin);
-            let at = Isometry3::translation(0.5 * (lo.x + hi.x), hi.y, hi.z + self.label.1);
+            let (lo, hi, _, top) = visual_extent(sys, kin);
+            let (sin, cos) = CAMERA_PHI_DEG.to_radians().sin_cos();
+            let y = 0.5 * (lo.y + hi.y);
+            let z = (top + self.label.1 - y * cos) / sin;
+            let at = Isometry3::translation(0.5 * (lo.x + hi.x), y, z);
             text.pose = Some(fg_pose(&at));
         }
         if reference {
