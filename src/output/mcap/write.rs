@@ -4,7 +4,9 @@
 //! folder and renames the whole set into place, so the log is staged once. See the
 //! [module documentation](super) for the layout.
 
-use super::schema::{CompareMetrics, PlantState, SourceMetrics, METRICS_TOPIC};
+use super::schema::{
+    CompareMetrics, PlantState, SourceMetrics, METRICS_PLOT_TOPIC, METRICS_TOPIC, PLOT_STRIDE,
+};
 use super::LogError;
 use crate::algorithms::kinematics::{forward_kinematics, Kinematics};
 use crate::analysis::PlantAnalysis;
@@ -63,10 +65,43 @@ pub struct LogMeta {
 /// transform tree has its `world` root from the log's first message on.
 pub const DISPLAY_TOPIC: &str = "/display/tf";
 
-/// The frame the layout's camera follows: the centre of the box around every drawn copy at the
-/// first sample (on [`DISPLAY_TOPIC`]), so one camera distance frames systems of any size
-/// wherever they sit in the world.
+/// The frame the layout's camera follows (on [`DISPLAY_TOPIC`], constant): on the camera's
+/// line of sight through the centre of the box around every drawn copy (and label) at the
+/// first sample, [`CAMERA_DISTANCE`] minus the distance that frames that box beyond it. The
+/// layout's one camera, looking at this frame from [`CAMERA_DISTANCE`], then sees the copies
+/// centred and filling the panel whatever the system's size (10 m R-O-R or a 50 m arm); a
+/// viewer needs no per-log set-up. (A user who orbits the camera orbits about this point.)
 pub const VIEW_FRAME: &str = "display/view";
+
+/// The layout's camera (`cameraState` of `validation/foxglove-layout.json`; a test keeps them
+/// equal): its distance from [`VIEW_FRAME`] \[m\], larger than any system is framed from.
+pub const CAMERA_DISTANCE: f64 = 400.0;
+/// The layout camera's angle from the vertical \[deg\] (`phi`; it looks along +y).
+pub const CAMERA_PHI_DEG: f64 = 55.0;
+/// The layout camera's vertical field of view \[deg\] (`fovy`).
+pub const CAMERA_FOVY_DEG: f64 = 45.0;
+/// The narrowest width / height of the 3-D panel the framing allows for (the shipped layout's
+/// panel is 0.75 at 1600 x 1000 px).
+const PANEL_ASPECT: f64 = 0.7;
+/// Label height as a share of the framing distance (about 20 px in a 900 px high panel).
+const LABEL_SCALE: f64 = 0.02;
+
+/// The distance that frames the world-frame box `lo..hi` from the layout's camera, and the
+/// [`VIEW_FRAME`] origin that puts the camera there: the box's vertical extent on screen is
+/// its height times sin(phi) plus its depth times cos(phi), its width its x extent; 15% margin.
+fn framing(lo: &Vector3<f64>, hi: &Vector3<f64>) -> (f64, Vector3<f64>) {
+    let ext = hi - lo;
+    let (s, c) = CAMERA_PHI_DEG.to_radians().sin_cos();
+    let tan = (0.5 * CAMERA_FOVY_DEG.to_radians()).tan();
+    let tall = ext.z * s + ext.y * c;
+    let deep = ext.y * s + ext.z * c;
+    let d =
+        (1.15 * (tall / (2.0 * tan)).max(ext.x / (2.0 * tan * PANEL_ASPECT)) + 0.5 * deep).max(1.0);
+    let centre = (lo + hi) * 0.5;
+    // The camera sits at origin + CAMERA_DISTANCE * back; it must sit at centre + d * back.
+    let back = Vector3::new(0.0, -s, c);
+    (d, centre - (CAMERA_DISTANCE - d) * back)
+}
 
 /// The frame a source's scene entities are drawn in: `world` shifted by the source's display
 /// offset (zero for the reference). The entities' poses in it are the true world poses.
@@ -210,9 +245,16 @@ fn primitives_of(sys: &System, bodies: &[usize], color: Color, pad: f64) -> Prim
     p
 }
 
-/// The twelve edges of every box visual of `bodies`, grown by `pad`, as line lists in the
+/// The twelve edges of every box visual of `bodies`, grown by `pad`, `thickness` px wide
+/// (scale-invariant), as line lists in the
 /// boxes' own frames (their poses are the boxes', set by [`place_primitives`]' caller).
-fn box_edges(sys: &System, bodies: &[usize], color: Color, pad: f64) -> Vec<LinePrimitive> {
+fn box_edges(
+    sys: &System,
+    bodies: &[usize],
+    color: Color,
+    pad: f64,
+    thickness: f64,
+) -> Vec<LinePrimitive> {
     let mut out = Vec::new();
     for &b in bodies {
         for v in &sys.bodies[b].visuals {
@@ -237,7 +279,7 @@ fn box_edges(sys: &System, bodies: &[usize], color: Color, pad: f64) -> Vec<Line
             out.push(LinePrimitive {
                 r#type: LineType::LineList as i32,
                 pose: None,
-                thickness: 1.5,
+                thickness,
                 scale_invariant: true,
                 points,
                 color: Some(color),
@@ -252,9 +294,18 @@ fn box_edges(sys: &System, bodies: &[usize], color: Color, pad: f64) -> Vec<Line
 /// The world-frame box around every primitive visual at the poses `kin` holds, and whether
 /// any visual is a mesh.
 fn visual_bounds(sys: &System, kin: &Kinematics) -> (Vector3<f64>, Vector3<f64>, bool) {
+    let (lo, hi, mesh, _) = visual_extent(sys, kin);
+    (lo, hi, mesh)
+}
+
+/// [`visual_bounds`], and the highest point of any visual on the layout camera's screen: the
+/// largest `y cos(phi) + z sin(phi)` (the camera's up direction is `(0, cos phi, sin phi)`).
+fn visual_extent(sys: &System, kin: &Kinematics) -> (Vector3<f64>, Vector3<f64>, bool, f64) {
     let mut lo = Vector3::repeat(f64::INFINITY);
     let mut hi = Vector3::repeat(f64::NEG_INFINITY);
     let mut mesh = false;
+    let (sin, cos) = CAMERA_PHI_DEG.to_radians().sin_cos();
+    let mut top = f64::NEG_INFINITY;
     for (body, pose) in sys.bodies.iter().zip(&kin.pose) {
         for v in &body.visuals {
             let x = pose * v.pose;
@@ -282,13 +333,15 @@ fn visual_bounds(sys: &System, kin: &Kinematics) -> (Vector3<f64>, Vector3<f64>,
             let c = x.translation.vector;
             lo = lo.inf(&(c - half));
             hi = hi.sup(&(c + half));
+            top = top.max((c.y + half.y) * cos + (c.z + half.z) * sin);
         }
     }
     if !lo.x.is_finite() {
         lo = Vector3::zeros();
         hi = Vector3::zeros();
+        top = 0.0;
     }
-    (lo, hi, mesh)
+    (lo, hi, mesh, top)
 }
 
 /// The display offset of every source (the reference's is zero), from the box around the
@@ -462,9 +515,16 @@ struct SourceLog {
     tf: Channel<FrameTransforms>,
     scene: Channel<SceneUpdate>,
     state: Channel<PlantState>,
+    /// `/<source>/state/plot`: every [`PLOT_STRIDE`]-th state, at this source's phase.
+    state_plot: Channel<PlantState>,
+    /// The phase of this source's plot points within [`PLOT_STRIDE`].
+    plot_phase: usize,
     /// `/<source>/meshes` (the reference's, only with meshes) and its messages, one per mesh
     /// visual, until they are logged.
     meshes: Option<(Channel<SceneUpdate>, Vec<SceneUpdate>)>,
+    /// The label's height \[m\] and its lift above the copy's top \[m\] (set with the display
+    /// offsets at the first sample; the label follows its copy from sample to sample).
+    label: (f64, f64),
     tf_msg: FrameTransforms,
     scene_msg: SceneUpdate,
     state_msg: PlantState,
@@ -480,7 +540,12 @@ pub struct McapLog {
     sys: System,
     sources: Vec<&'static PlantKind>,
     logs: Vec<SourceLog>,
-    metrics: Option<(Channel<CompareMetrics>, CompareMetrics)>,
+    /// `/compare/metrics`, its plot channel [`METRICS_PLOT_TOPIC`] and their message.
+    metrics: Option<(
+        Channel<CompareMetrics>,
+        Channel<CompareMetrics>,
+        CompareMetrics,
+    )>,
     /// `/display/tf` and its message (offsets filled at the first sample).
     display: (Channel<FrameTransforms>, FrameTransforms),
     display_mode: DisplayOffsets,
@@ -558,7 +623,7 @@ impl McapLog {
         let logs = sources
             .iter()
             .enumerate()
-            .map(|(i, s)| SourceLog::new(&ctx, sys, s, i))
+            .map(|(i, s)| SourceLog::new(&ctx, sys, s, i, i * PLOT_STRIDE / sources.len()))
             .collect();
         let metrics = (sources.len() >= 2).then(|| {
             let msg = CompareMetrics {
@@ -572,8 +637,23 @@ impl McapLog {
                     })
                     .collect(),
             };
+            let nan = "NaN at the last sample (it has no end-of-interval readings): gjm_error, \
+                       gjm_relative_error, motor_tracking, linear_momentum, angular_momentum, \
+                       their scales and drifts";
             (
-                ctx.channel_builder(METRICS_TOPIC).build::<CompareMetrics>(),
+                ctx.channel_builder(METRICS_TOPIC)
+                    .add_metadata("nan", nan)
+                    .build::<CompareMetrics>(),
+                ctx.channel_builder(METRICS_PLOT_TOPIC)
+                    .add_metadata("nan", nan)
+                    .add_metadata(
+                        "what",
+                        &format!(
+                            "{METRICS_TOPIC} at every {PLOT_STRIDE}th sample, for plots \
+                             (Foxglove 1.48 draws each message as a dark dot)"
+                        ),
+                    )
+                    .build::<CompareMetrics>(),
                 msg,
             )
         });
@@ -728,29 +808,43 @@ impl McapLog {
                 self.display_mode
             };
             let offsets = display_offsets(&self.sources, &lo, &hi, mode);
-            // Labels above the far side of each copy, clear of the copy above it on screen;
-            // overlaid copies share one place, so their labels are stacked there instead.
-            let mut at = self.kin.pose[0].translation.vector;
-            at.y = hi.y;
-            let size = (hi - lo).max();
-            let top = hi.z + 0.05 * size;
-            for (i, (log, offset)) in self.logs.iter_mut().zip(&offsets).enumerate() {
-                let lift = match mode {
-                    DisplayOffsets::Overlay => i as f64 * 0.1 * size,
-                    DisplayOffsets::Stacked => 0.0,
-                };
-                log.describe_offset(self.sources[i], i == 0, offset, &at, top + lift);
-            }
-            for (tf, offset) in self.display.1.transforms.iter_mut().zip(&offsets) {
-                tf.translation = Some(fg_vec(offset));
+            if mode == DisplayOffsets::Overlay {
+                for (i, log) in self.logs.iter_mut().enumerate().skip(1) {
+                    log.overlay_shell(&self.sys, self.sources[i], i);
+                }
             }
             let (zlo, zhi) = offsets
                 .iter()
                 .fold((0.0f64, 0.0f64), |(a, b), o| (a.min(o.z), b.max(o.z)));
-            let mut centre = (lo + hi) * 0.5;
-            centre.z += 0.5 * (zlo + zhi);
-            if let Some(view) = self.display.1.transforms.last_mut() {
-                view.translation = Some(fg_vec(&centre));
+            let lifts = match mode {
+                DisplayOffsets::Overlay => self.sources.len() as f64,
+                DisplayOffsets::Stacked => 1.0,
+            };
+            // The framed box: every copy and its label(s) above it (a first guess of the
+            // label height, from the copies alone, is close enough for a 15% margin).
+            let (d0, _) = framing(&lo, &hi);
+            let label = LABEL_SCALE * d0;
+            let all_lo = lo + Vector3::new(0.0, 0.0, zlo);
+            let all_hi = hi + Vector3::new(0.0, 0.0, zhi + 1.4 * label * lifts);
+            let (d, view) = framing(&all_lo, &all_hi);
+            let font = LABEL_SCALE * d;
+            // Each label centred over its own copy, just above the copy's far top edge (which
+            // the camera, looking down at 55 deg, sees as the copy's upper edge on screen);
+            // overlaid copies share one place, so their labels are stacked there.
+            for (i, (log, offset)) in self.logs.iter_mut().zip(&offsets).enumerate() {
+                let lift = 0.75 * font
+                    + match mode {
+                        DisplayOffsets::Overlay => i as f64 * 1.3 * font,
+                        DisplayOffsets::Stacked => 0.0,
+                    };
+                log.label = (font, lift);
+                log.describe_offset(self.sources[i], i == 0, offset, font);
+            }
+            for (tf, offset) in self.display.1.transforms.iter_mut().zip(&offsets) {
+                tf.translation = Some(fg_vec(offset));
+            }
+            if let Some(v) = self.display.1.transforms.last_mut() {
+                v.translation = Some(fg_vec(&view));
             }
             self.offsets = Some(offsets);
         }
@@ -763,8 +857,11 @@ impl McapLog {
             forward_kinematics(&self.sys, &sample.state, &mut self.kin);
             let log = &mut self.logs[i];
             log.write(&self.sys, &self.kin, sample, t, t_ns, ts, i == 0);
+            if k % PLOT_STRIDE == log.plot_phase {
+                log.state_plot.log_with_time(&log.state_msg, t_ns);
+            }
         }
-        if let Some((channel, msg)) = &mut self.metrics {
+        if let Some((channel, plot, msg)) = &mut self.metrics {
             msg.t = t;
             for (m, given) in msg.sources.iter_mut().zip(metrics) {
                 let source = std::mem::take(&mut m.source);
@@ -772,6 +869,9 @@ impl McapLog {
                 m.source = source;
             }
             channel.log_with_time(msg, t_ns);
+            if self.logs.get(1).map(|l| l.plot_phase) == Some(k % PLOT_STRIDE) {
+                plot.log_with_time(msg, t_ns);
+            }
         }
         Ok(())
     }
@@ -839,6 +939,10 @@ pub fn source_metrics(kind: &PlantKind, a: &PlantAnalysis, k: usize) -> SourceMe
     let at = |v: &[f64]| v.get(k).copied().unwrap_or(f64::NAN);
     let m = s.momentum.get(k);
     let d = s.divergence.get(k);
+    let peak = |f: fn(&crate::analysis::metrics::MomentumReading) -> f64| {
+        s.momentum.iter().map(f).fold(0.0, f64::max)
+    };
+    let drift = |v: f64, scale: f64| if scale > 0.0 { v / scale } else { f64::NAN };
     SourceMetrics {
         source: kind.name.to_string(),
         gjm_error: at(&s.gjm.absolute),
@@ -850,14 +954,29 @@ pub fn source_metrics(kind: &PlantKind, a: &PlantAnalysis, k: usize) -> SourceMe
         motor_tracking: at(&s.motor_tracking),
         linear_momentum_scale: m.map(|m| m.linear_scale).unwrap_or(f64::NAN),
         angular_momentum_scale: m.map(|m| m.angular_scale).unwrap_or(f64::NAN),
+        linear_momentum_drift: m
+            .map(|m| drift(m.linear, peak(|x| x.linear_scale)))
+            .unwrap_or(f64::NAN),
+        angular_momentum_drift: m
+            .map(|m| drift(m.angular, peak(|x| x.angular_scale)))
+            .unwrap_or(f64::NAN),
     }
 }
 
 /// The ghost's margin around the object, relative to the object's largest dimension.
 const GHOST_MARGIN: f64 = 0.015;
+/// How much each overlaid engine copy is grown, per source index, relative to the object's
+/// largest dimension (`--overlay`: see `SourceLog::overlay_shell`).
+const OVERLAY_STEP: f64 = 0.03;
 
 impl SourceLog {
-    fn new(ctx: &Arc<Context>, sys: &System, kind: &PlantKind, index: usize) -> Self {
+    fn new(
+        ctx: &Arc<Context>,
+        sys: &System,
+        kind: &PlantKind,
+        index: usize,
+        plot_phase: usize,
+    ) -> Self {
         let source = kind.name;
         let color = fg_color(palette::scene_fill(kind));
         let tf_msg = FrameTransforms {
@@ -893,7 +1012,7 @@ impl SourceLog {
                 cubes: g.cubes,
                 cylinders: g.cylinders,
                 spheres: g.spheres,
-                lines: box_edges(sys, &[0], fg_color(palette::GHOST_EDGE), pad),
+                lines: box_edges(sys, &[0], fg_color(palette::GHOST_EDGE), pad, 3.0),
                 metadata: vec![
                     kv(
                         "what",
@@ -933,6 +1052,18 @@ impl SourceLog {
             state: ctx
                 .channel_builder(format!("/{source}/state"))
                 .build::<PlantState>(),
+            state_plot: ctx
+                .channel_builder(format!("/{source}/state/plot"))
+                .add_metadata(
+                    "what",
+                    &format!(
+                        "/{source}/state at every {PLOT_STRIDE}th sample from sample \
+                         {plot_phase}, for plots (Foxglove 1.48 draws each message as a dark dot)"
+                    ),
+                )
+                .build::<PlantState>(),
+            plot_phase,
+            label: (0.0, 0.0),
             tf_msg,
             scene_msg: SceneUpdate {
                 deletions: Vec::new(),
@@ -942,16 +1073,35 @@ impl SourceLog {
         }
     }
 
-    /// Describes the source's display offset on its body entity: metadata and a label at
-    /// `(object.x, object.y, top)` (in the display frame, so beside the copy wherever it is
-    /// drawn).
+    /// Draws an engine's copy, overlaid on the reference, as a translucent shell grown by
+    /// `j` x [`OVERLAY_STEP`] of the object's size (the `j`-th source), its box edges outlined in
+    /// its colour: each copy shows as its own coloured halo around the opaque reference
+    /// instead of blending with it.
+    fn overlay_shell(&mut self, sys: &System, kind: &PlantKind, j: usize) {
+        let pad = OVERLAY_STEP * j as f64 * object_size(sys);
+        let mut fill = palette::scene_fill(kind);
+        fill.a = palette::OVERLAY_ALPHA;
+        let edge = Rgba {
+            rgb: fill.rgb,
+            a: 1.0,
+        };
+        let all: Vec<usize> = (0..sys.bodies.len()).collect();
+        let p = primitives_of(sys, &all, fg_color(fill), pad);
+        let entity = &mut self.scene_msg.entities[0];
+        entity.cubes = p.cubes;
+        entity.cylinders = p.cylinders;
+        entity.spheres = p.spheres;
+        entity.lines = box_edges(sys, &all, fg_color(edge), pad, 1.5);
+    }
+
+    /// Describes the source's display offset on its body entity: metadata and a label
+    /// `font` \[m\] high (placed over the copy at every sample by [`Self::write`]).
     fn describe_offset(
         &mut self,
         kind: &PlantKind,
         reference: bool,
         offset: &Vector3<f64>,
-        object: &Vector3<f64>,
-        top: f64,
+        font: f64,
     ) {
         let source = kind.name;
         let shift = if offset.norm() == 0.0 {
@@ -981,11 +1131,13 @@ impl SourceLog {
         ];
         let mut text = fg_color(palette::scene_fill(kind));
         text.a = 1.0;
+        // Sized in metres, not pixels: the camera frames every log at the same scale on
+        // screen (see VIEW_FRAME), and a label drawn at its true size is rendered sharp.
         entity.texts = vec![TextPrimitive {
-            pose: Some(fg_pose(&Isometry3::translation(object.x, object.y, top))),
+            pose: None,
             billboard: true,
-            font_size: 13.0,
-            scale_invariant: true,
+            font_size: font,
+            scale_invariant: false,
             color: Some(text),
             text: format!("{source}: {shift}"),
         }];
@@ -1022,6 +1174,21 @@ impl SourceLog {
         let entity = &mut self.scene_msg.entities[0];
         entity.timestamp = Some(ts);
         place_primitives(sys, &all, &kin.pose, entity);
+        for (line, cube) in entity.lines.iter_mut().zip(&entity.cubes) {
+            line.pose = cube.pose;
+        }
+        // The label centred over the copy as it is now, just above its highest point on the
+        // layout camera's screen, in the display frame: so it stays with its own copy as the
+        // system turns. (At the box's centre in x and y; its height is the one whose screen
+        // height, y cos(phi) + z sin(phi), is that top plus the lift.)
+        if let Some(text) = entity.texts.first_mut() {
+            let (lo, hi, _, top) = visual_extent(sys, kin);
+            let (sin, cos) = CAMERA_PHI_DEG.to_radians().sin_cos();
+            let y = 0.5 * (lo.y + hi.y);
+            let z = (top + self.label.1 - y * cos) / sin;
+            let at = Isometry3::translation(0.5 * (lo.x + hi.x), y, z);
+            text.pose = Some(fg_pose(&at));
+        }
         if reference {
             // The object at the desired pose: placed so that it stands to the desired task
             // frame as it stands to the actual one. For the default task (the object's centre
@@ -1064,6 +1231,7 @@ impl SourceLog {
         }
         set_vec(&mut s.tracking_error, sample.error.as_slice());
         s.sigma_min = sample.sigma_min;
+        s.attitude_error_deg = s.tracking_error.last().map_or(f64::NAN, |e| e.to_degrees());
         self.state.log_with_time(&self.state_msg, t_ns);
     }
 }
