@@ -6,6 +6,7 @@
 //! Every number here is a figure or a series of the analysis layer, carried as it is.
 
 pub mod baseline;
+pub mod csv;
 pub mod files;
 pub mod mcap;
 pub mod palette;

@@ -14,6 +14,7 @@
 //!   with a min-max band. The y axis is logarithmic when the positive values span more than
 //!   two decades (zeros are then left out, and a curve that is all zero says so).
 
+use super::csv::line;
 use super::plots::{sweep_plot, PlotError, SweepSeries};
 use super::report::Report;
 use crate::analysis::{FigureDef, FigureId, FIGURES};
@@ -50,24 +51,9 @@ pub fn plot_name(scenario: &str, figure: FigureId) -> String {
     format!("{scenario}.sweep-{}.svg", figure.name())
 }
 
-/// A CSV field, quoted when it must be.
-fn cell(s: &str) -> String {
-    if s.contains([',', '"', '\n', '\r']) {
-        format!("\"{}\"", s.replace('"', "\"\""))
-    } else {
-        s.to_string()
-    }
-}
-
 /// The value of `figure` for `plant` in an outcome (`None`: the variant failed).
 fn value(o: &Outcome, plant: &str, figure: FigureId) -> Option<f64> {
     o.as_ref().ok()?.plant(plant)?.get(figure)
-}
-
-/// A CSV line: the fields, quoted where they must be, joined by commas, ended by `\n`.
-pub(crate) fn line(fields: &[String]) -> String {
-    let cells: Vec<String> = fields.iter().map(|f| cell(f)).collect();
-    cells.join(",") + "\n"
 }
 
 /// The CSV's first line: the column names.

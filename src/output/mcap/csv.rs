@@ -9,6 +9,7 @@ use super::read::open_log;
 use super::scan::{self, ScanStats, Source, Truncation};
 use super::schema::{CompareMetrics, Message, PlantState, METRICS_SCHEMA, STATE_SCHEMA};
 use super::LogError;
+use crate::output::csv::line;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
@@ -28,8 +29,8 @@ pub struct CsvDump {
 /// Writes the channel `topic` of the log at `path` as CSV to `out`: a header and one row per
 /// message, in log-time order. A `/<source>/state` channel gives `t, x, y, z, qx, qy, qz, qw,
 /// q0.., commanded0.., applied0.., rate0.., vx, vy, vz, wx, wy, wz, px, py, pz, lx, ly, lz,
-/// e0.., sigma_min`; `/compare/metrics` gives `t, reference` and each engine's
-/// `sources[i].<field>`. Fails, naming the topic, if it is absent or of another schema; fails,
+/// e0.., sigma_min, attitude_error_deg`; `/compare/metrics` gives `t, reference` and each
+/// engine's `sources[i].<field>`; text fields are quoted where CSV needs it. Fails, naming the topic, if it is absent or of another schema; fails,
 /// writing nothing, if the file is damaged; fails if `out` cannot be written or flushed.
 pub fn dump_csv(
     path: &Path,
@@ -139,10 +140,10 @@ fn dump_csv_source<S: Source + ?Sized>(
         source,
     };
     if let Some(h) = &header {
-        writeln!(out, "{h}").map_err(io_err)?;
+        out.write_all(h.as_bytes()).map_err(io_err)?;
     }
     for (_, r) in &rows {
-        writeln!(out, "{r}").map_err(io_err)?;
+        out.write_all(r.as_bytes()).map_err(io_err)?;
     }
     out.flush().map_err(io_err)?;
     Ok(CsvDump {
@@ -151,12 +152,12 @@ fn dump_csv_source<S: Source + ?Sized>(
     })
 }
 
-/// One message as a CSV row, with the header when `with_header`.
+/// One message as a CSV line, with the header line when `with_header` (`output::csv`).
 fn row<M: Message>(
     data: &[u8],
     with_header: bool,
 ) -> Result<(Option<String>, String), super::DecodeError> {
     let msg = M::decode(data)?;
-    let head = with_header.then(|| msg.csv_header().join(","));
-    Ok((head, msg.csv_row()))
+    let head = with_header.then(|| line(&msg.csv_header()));
+    Ok((head, line(&msg.csv_row())))
 }

@@ -7,7 +7,6 @@ use prost::bytes::Buf;
 use prost::encoding::{
     decode_key, decode_varint, double, skip_field, string, DecodeContext, WireType,
 };
-use std::fmt::Write as _;
 
 /// Schema name of [`PlantState`] messages (`/<source>/state`).
 pub const STATE_SCHEMA: &str = "plantstate.PlantState";
@@ -83,8 +82,8 @@ pub trait Field: Sized {
     fn finish(wire: Self::Wire, field: &'static str) -> Result<Self, DecodeError>;
     /// CSV column names of this value.
     fn header(&self, cols: Columns, out: &mut Vec<String>);
-    /// CSV cells of this value, each preceded by a comma.
-    fn cells(&self, out: &mut String);
+    /// The CSV cells of this value, as text (quoting is the writer's, `output::csv`).
+    fn cells(&self, out: &mut Vec<String>);
 }
 
 impl Field for f64 {
@@ -105,8 +104,8 @@ impl Field for f64 {
             out.push(name.to_string());
         }
     }
-    fn cells(&self, out: &mut String) {
-        let _ = write!(out, ",{self:?}");
+    fn cells(&self, out: &mut Vec<String>) {
+        out.push(format!("{self:?}"));
     }
 }
 
@@ -128,8 +127,8 @@ impl Field for String {
             out.push(name.to_string());
         }
     }
-    fn cells(&self, out: &mut String) {
-        let _ = write!(out, ",{self}");
+    fn cells(&self, out: &mut Vec<String>) {
+        out.push(self.clone());
     }
 }
 
@@ -159,7 +158,7 @@ impl Field for Vec<f64> {
     fn header(&self, cols: Columns, out: &mut Vec<String>) {
         value_columns(self.len(), cols, out);
     }
-    fn cells(&self, out: &mut String) {
+    fn cells(&self, out: &mut Vec<String>) {
         self.iter().for_each(|x| x.cells(out));
     }
 }
@@ -185,7 +184,7 @@ impl<const N: usize> Field for [f64; N] {
     fn header(&self, cols: Columns, out: &mut Vec<String>) {
         value_columns(N, cols, out);
     }
-    fn cells(&self, out: &mut String) {
+    fn cells(&self, out: &mut Vec<String>) {
         self.iter().for_each(|x| x.cells(out));
     }
 }
@@ -196,8 +195,8 @@ pub trait Message: Sized + Default {
     fn decode(buf: &[u8]) -> Result<Self, DecodeError>;
     /// CSV column names.
     fn csv_header(&self) -> Vec<String>;
-    /// One CSV row (no newline).
-    fn csv_row(&self) -> String;
+    /// The cells of one CSV row.
+    fn csv_row(&self) -> Vec<String>;
 }
 
 impl<M: Message> Field for Vec<M> {
@@ -237,10 +236,9 @@ impl<M: Message> Field for Vec<M> {
             );
         }
     }
-    fn cells(&self, out: &mut String) {
+    fn cells(&self, out: &mut Vec<String>) {
         for m in self {
-            out.push(',');
-            out.push_str(&m.csv_row());
+            out.extend(m.csv_row());
         }
     }
 }
@@ -295,10 +293,10 @@ macro_rules! message {
                 out
             }
 
-            fn csv_row(&self) -> String {
-                let mut out = String::new();
+            fn csv_row(&self) -> Vec<String> {
+                let mut out = Vec::new();
                 $( Field::cells(&self.$field, &mut out); )*
-                out.split_off(1.min(out.len()))
+                out
             }
         }
     };
