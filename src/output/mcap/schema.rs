@@ -86,51 +86,39 @@ pub trait Field: Sized {
     fn cells(&self, out: &mut Vec<String>);
 }
 
-impl Field for f64 {
-    type Wire = f64;
-    fn merge(
-        wire: &mut f64,
-        wt: WireType,
-        buf: &mut &[u8],
-        ctx: DecodeContext,
-    ) -> Result<(), DecodeError> {
-        Ok(double::merge(wt, wire, buf, ctx)?)
-    }
-    fn finish(wire: f64, _: &'static str) -> Result<Self, DecodeError> {
-        Ok(wire)
-    }
-    fn header(&self, cols: Columns, out: &mut Vec<String>) {
-        if let Columns::One(name) = cols {
-            out.push(name.to_string());
+/// A field of one scalar value: read whole off the wire by prost's `$codec`, one CSV column,
+/// its cell `$cell` of the value.
+macro_rules! scalar_field {
+    ($ty:ty, $codec:ident, |$v:ident| $cell:expr) => {
+        impl Field for $ty {
+            type Wire = $ty;
+            fn merge(
+                wire: &mut $ty,
+                wt: WireType,
+                buf: &mut &[u8],
+                ctx: DecodeContext,
+            ) -> Result<(), DecodeError> {
+                Ok($codec::merge(wt, wire, buf, ctx)?)
+            }
+            fn finish(wire: $ty, _: &'static str) -> Result<Self, DecodeError> {
+                Ok(wire)
+            }
+            fn header(&self, cols: Columns, out: &mut Vec<String>) {
+                if let Columns::One(name) = cols {
+                    out.push(name.to_string());
+                }
+            }
+            fn cells(&self, out: &mut Vec<String>) {
+                let $v = self;
+                out.push($cell);
+            }
         }
-    }
-    fn cells(&self, out: &mut Vec<String>) {
-        out.push(format!("{self:?}"));
-    }
+    };
 }
 
-impl Field for String {
-    type Wire = String;
-    fn merge(
-        wire: &mut String,
-        wt: WireType,
-        buf: &mut &[u8],
-        ctx: DecodeContext,
-    ) -> Result<(), DecodeError> {
-        Ok(string::merge(wt, wire, buf, ctx)?)
-    }
-    fn finish(wire: String, _: &'static str) -> Result<Self, DecodeError> {
-        Ok(wire)
-    }
-    fn header(&self, cols: Columns, out: &mut Vec<String>) {
-        if let Columns::One(name) = cols {
-            out.push(name.to_string());
-        }
-    }
-    fn cells(&self, out: &mut Vec<String>) {
-        out.push(self.clone());
-    }
-}
+// A number with full precision (`{:?}` reads back to the same bits); text as it is.
+scalar_field!(f64, double, |x| format!("{x:?}"));
+scalar_field!(String, string, |text| text.clone());
 
 fn value_columns(n: usize, cols: Columns, out: &mut Vec<String>) {
     match cols {
