@@ -151,6 +151,7 @@ impl Field for Vec<f64> {
     }
 }
 
+/// A fixed number of values: read as a [`Vec<f64>`] is, then checked for its length.
 impl<const N: usize> Field for [f64; N] {
     type Wire = Vec<f64>;
     fn merge(
@@ -159,7 +160,7 @@ impl<const N: usize> Field for [f64; N] {
         buf: &mut &[u8],
         ctx: DecodeContext,
     ) -> Result<(), DecodeError> {
-        Ok(double::merge_repeated(wt, wire, buf, ctx)?)
+        <Vec<f64> as Field>::merge(wire, wt, buf, ctx)
     }
     fn finish(wire: Vec<f64>, field: &'static str) -> Result<Self, DecodeError> {
         let found = wire.len();
@@ -173,7 +174,7 @@ impl<const N: usize> Field for [f64; N] {
         value_columns(N, cols, out);
     }
     fn cells(&self, out: &mut Vec<String>) {
-        self.iter().for_each(|x| x.cells(out));
+        self.to_vec().cells(out);
     }
 }
 
