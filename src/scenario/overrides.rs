@@ -148,7 +148,7 @@ impl Override {
         })
     }
 
-    /// A number put in the field at `path` (a path [`segments`] accepts): a whole number as a
+    /// A number put in the field at `path` (any path `--set` accepts): a whole number as a
     /// TOML integer, anything else as a float; written as `text` (what the assignment shows).
     pub fn number(path: &str, x: f64, whole: bool, text: &str) -> Result<Override, ScenarioError> {
         let assignment = format!("{path}={text}");
