@@ -174,7 +174,7 @@ impl<const N: usize> Field for [f64; N] {
         value_columns(N, cols, out);
     }
     fn cells(&self, out: &mut Vec<String>) {
-        self.to_vec().cells(out);
+        self.iter().for_each(|x| x.cells(out));
     }
 }
 

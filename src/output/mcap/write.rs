@@ -9,7 +9,7 @@ use super::schema::{
 };
 use super::LogError;
 use crate::algorithms::kinematics::{forward_kinematics, Kinematics};
-use crate::analysis::PlantAnalysis;
+use crate::analysis::{FigureId, PlantAnalysis};
 use crate::control::TaskPose;
 use crate::model::{mesh_media_type, Shape, System};
 use crate::output::palette::{self, Rgba};
@@ -939,9 +939,10 @@ pub fn source_metrics(kind: &PlantKind, a: &PlantAnalysis, k: usize) -> SourceMe
     let at = |v: &[f64]| v.get(k).copied().unwrap_or(f64::NAN);
     let m = s.momentum.get(k);
     let d = s.divergence.get(k);
-    let peak = |f: fn(&crate::analysis::metrics::MomentumReading) -> f64| {
-        s.momentum.iter().map(f).fold(0.0, f64::max)
-    };
+    // The run's peak momentum scales, as the analysis reduced them (the denominators of the
+    // report's relative drifts), read once rather than reduced again at every sample.
+    let peak_p = a.figures.value(FigureId::LinearMomentumScale);
+    let peak_l = a.figures.value(FigureId::AngularMomentumScale);
     let drift = |v: f64, scale: f64| if scale > 0.0 { v / scale } else { f64::NAN };
     SourceMetrics {
         source: kind.name.to_string(),
@@ -954,12 +955,8 @@ pub fn source_metrics(kind: &PlantKind, a: &PlantAnalysis, k: usize) -> SourceMe
         motor_tracking: at(&s.motor_tracking),
         linear_momentum_scale: m.map(|m| m.linear_scale).unwrap_or(f64::NAN),
         angular_momentum_scale: m.map(|m| m.angular_scale).unwrap_or(f64::NAN),
-        linear_momentum_drift: m
-            .map(|m| drift(m.linear, peak(|x| x.linear_scale)))
-            .unwrap_or(f64::NAN),
-        angular_momentum_drift: m
-            .map(|m| drift(m.angular, peak(|x| x.angular_scale)))
-            .unwrap_or(f64::NAN),
+        linear_momentum_drift: m.map(|m| drift(m.linear, peak_p)).unwrap_or(f64::NAN),
+        angular_momentum_drift: m.map(|m| drift(m.angular, peak_l)).unwrap_or(f64::NAN),
     }
 }
 
